@@ -1,0 +1,1 @@
+"""Tabulated reference data carried into the project, each table with its source."""
