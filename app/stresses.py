@@ -1,0 +1,178 @@
+"""Axle stress post-processing: material-point histories (DESIGN.md 2.6).
+
+Input: the spatial sigma_yy field at the points of one axle section, ``section_stress_pa`` of
+shape (n_t, n_points), at spatial angles ``angles_rad`` (about +y, measured from +z towards +x;
+project convention of fe_import.modal_model.StressSection), and the spin speed Omega (rad/s).
+
+A material point with initial angle theta_0 is at the spatial angle theta_0 + Omega t, so its
+history is sigma_mp(t) = sigma(t, theta_0 + Omega t).
+
+Interpolation in angle: trigonometric (Fourier) interpolation of the equally spaced points,
+    sigma(t, theta) = sum_{|m| <= n/2} c_m(t) exp(i m (theta - theta_first)),
+with c_m from the DFT over the points (the Nyquist term, for even n, taken as a cosine). Why:
+the field at a circumference is periodic and smooth, and for beam-like bending it consists of
+the harmonics m = 0 (axial/normal force) and m = 1 (bending about x and z) only; trigonometric
+interpolation reproduces every harmonic below n/2 exactly, whereas a periodic cubic spline
+has an O(h^4) error on each. Points must be equally spaced (any start angle, any order).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class StressInputError(ValueError):
+    """Bad stress post-processing input."""
+
+
+def _prepare(section_stress_pa, angles_rad):
+    s = np.asarray(section_stress_pa, dtype=float)
+    th = np.asarray(angles_rad, dtype=float)
+    if s.ndim != 2 or th.ndim != 1 or s.shape[1] != th.size:
+        raise StressInputError(f"section_stress_pa {s.shape} must be (n_t, n_points) with n_points = "
+                               f"len(angles_rad) = {th.size}")
+    if th.size < 3:
+        raise StressInputError(f"need >= 3 section points, got {th.size}")
+    if not (np.all(np.isfinite(s)) and np.all(np.isfinite(th))):
+        raise StressInputError("section_stress_pa or angles_rad contains NaN or inf")
+    order = np.argsort(np.mod(th - th[0], 2 * math.pi))
+    th, s = th[order], s[:, order]
+    n = th.size
+    step = 2 * math.pi / n
+    expected = th[0] + step * np.arange(n)
+    if np.max(np.abs(np.angle(np.exp(1j * (th - expected))))) > 1e-6 * step:
+        raise StressInputError("angles_rad must be equally spaced around the full circumference")
+    return s, float(th[0]), n
+
+
+def fourier_coefficients(section_stress_pa, angles_rad):
+    """(c, theta_first, n): complex harmonic coefficients c (n_t, n//2 + 1) such that
+    sigma(t, theta) = Re sum_m w_m c_m exp(i m (theta - theta_first)), w_0 = 1, w_m = 2, and w = 1
+    for the Nyquist term of even n (see :func:`evaluate_field`)."""
+    s, th0, n = _prepare(section_stress_pa, angles_rad)
+    return np.fft.rfft(s, axis=1) / n, th0, n
+
+
+def evaluate_field(coeffs, theta_first, n, theta_rad):
+    """Trigonometric interpolant at angles theta (n_t,) or (n_t, k): one angle set per time row."""
+    c = np.asarray(coeffs)
+    th = np.asarray(theta_rad, dtype=float)
+    squeeze = th.ndim == 1
+    if squeeze:
+        th = th[:, None]
+    m = np.arange(c.shape[1])
+    w = np.full(m.size, 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0  # Nyquist: the cosine part only (its sine is not resolved by the points)
+    d = th - theta_first
+    cw = c * w[None, :]
+    val = np.zeros(d.shape)
+    for mi in m:  # accumulate harmonic by harmonic: memory (n_t, k) only
+        if mi == 0:
+            val += cw[:, 0].real[:, None]
+            continue
+        val += cw[:, mi].real[:, None] * np.cos(mi * d) - cw[:, mi].imag[:, None] * np.sin(mi * d)
+    return val[:, 0] if squeeze else val
+
+
+def _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s):
+    """D (n_t, n_m) with sigma(t, theta_0 + Omega t) = Re sum_m D[t, m] exp(i m theta_0):
+    D_m(t) = w_m c_m(t) exp(i m (Omega t - theta_first)). Many material points are then one
+    matrix product."""
+    c, thf, n = fourier_coefficients(section_stress_pa, angles_rad)
+    t = np.asarray(time_s, dtype=float)
+    if t.shape != (c.shape[0],):
+        raise StressInputError(f"time_s has shape {t.shape}, expected ({c.shape[0]},)")
+    m = np.arange(c.shape[1])
+    w = np.full(m.size, 2.0)
+    w[0] = 1.0
+    if n % 2 == 0:
+        w[-1] = 1.0
+    D = c * w[None, :] * np.exp(1j * m[None, :] * (float(omega_rad_per_s) * t[:, None] - thf))
+    return D, m, n
+
+
+def _histories(D, m, n, theta0):
+    # (for even n the Nyquist coefficient is real, so Re(D_N e^{i N theta_0}) is its cosine part)
+    E = np.exp(1j * np.outer(m, theta0))
+    return np.real(D @ E)
+
+
+def material_point_history(section_stress_pa, angles_rad, time_s, omega_rad_per_s, theta0_rad):
+    """sigma(t, theta_0 + Omega t) for material points at initial angles theta0 (scalar or (k,)).
+
+    Returns (n_t,) for a scalar theta0, else (n_t, k) (Pa)."""
+    D, m, n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
+    th0 = np.asarray(theta0_rad, dtype=float)
+    out = _histories(D, m, n, np.atleast_1d(th0))
+    return out[:, 0] if th0.ndim == 0 else out
+
+
+@dataclass(frozen=True)
+class MaterialPointResult:
+    """History of one material point: theta0_rad (initial angle), stress_pa (n_t,),
+    max_abs_pa, max_pa, min_pa, range_pa (max - min), criterion used to pick it."""
+
+    theta0_rad: float
+    stress_pa: np.ndarray
+    max_abs_pa: float
+    max_pa: float
+    min_pa: float
+    range_pa: float
+    criterion: str
+
+
+def _result(theta0, hist, criterion) -> MaterialPointResult:
+    return MaterialPointResult(theta0_rad=float(np.mod(theta0, 2 * math.pi)), stress_pa=hist,
+                               max_abs_pa=float(np.max(np.abs(hist))), max_pa=float(hist.max()),
+                               min_pa=float(hist.min()), range_pa=float(np.ptp(hist)), criterion=criterion)
+
+
+def worst_material_point(section_stress_pa, angles_rad, time_s, omega_rad_per_s, criterion: str = "max_abs",
+                         n_candidates: int = 720, chunk: int = 90) -> MaterialPointResult:
+    """The material point (over n_candidates equally spaced initial angles) with the largest
+    max |sigma| (criterion 'max_abs') or the largest range max - min ('range')."""
+    if criterion not in ("max_abs", "range"):
+        raise StressInputError(f"criterion = {criterion!r} must be 'max_abs' or 'range'")
+    if int(n_candidates) < 4:
+        raise StressInputError(f"n_candidates = {n_candidates!r} must be >= 4")
+    D, m, n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
+    t = np.asarray(time_s, dtype=float)
+    cand = np.arange(int(n_candidates)) * (2 * math.pi / int(n_candidates))
+    best_val, best_th = -np.inf, 0.0
+    for i in range(0, cand.size, chunk):
+        h = _histories(D, m, n, cand[i:i + chunk])
+        val = np.max(np.abs(h), axis=0) if criterion == "max_abs" else np.ptp(h, axis=0)
+        j = int(np.argmax(val))
+        if val[j] > best_val:
+            best_val, best_th = float(val[j]), float(cand[i + j])
+    hist = material_point_history(section_stress_pa, angles_rad, t, omega_rad_per_s, best_th)
+    return _result(best_th, hist, criterion)
+
+
+def chosen_material_point(section_stress_pa, angles_rad, time_s, omega_rad_per_s, theta0_rad) -> MaterialPointResult:
+    """History of a user-chosen material point (initial angle theta0_rad)."""
+    hist = material_point_history(section_stress_pa, angles_rad, time_s, omega_rad_per_s, float(theta0_rad))
+    return _result(float(theta0_rad), hist, "chosen")
+
+
+def static_reference_stress(static_field_pa, angles_rad, n_eval: int = 3600) -> float:
+    """sigma_s,max: the largest |sigma| a material point meets in one revolution through the
+    static field sigma_s(theta) (n_points,), i.e. max over theta of the interpolated |field| (Pa).
+    For the pure m <= 1 harmonic field this is |c_0| + ... exact up to the n_eval sampling
+    (relative error < (pi/n_eval)^2/2 = 4e-7)."""
+    f = np.atleast_2d(np.asarray(static_field_pa, dtype=float))
+    if f.shape[0] != 1:
+        raise StressInputError("static_field_pa must be one field (n_points,)")
+    c, thf, n = fourier_coefficients(f, angles_rad)
+    th = thf + np.arange(n_eval) * (2 * math.pi / n_eval)
+    vals = evaluate_field(c, thf, n, th[None, :])[0]
+    return float(np.max(np.abs(vals)))
+
+
+def rotation_angle_rad(time_s, omega_rad_per_s):
+    """Wheelset rotation angle Omega t (rad)."""
+    return float(omega_rad_per_s) * np.asarray(time_s, dtype=float)
