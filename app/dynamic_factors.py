@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal as _signal
 
 EN13103_DYNAMIC_FACTOR = 1.25
 
@@ -94,7 +93,13 @@ def amplitude_spectrum(x, dt_s: float, window: str = "hann", remove_mean: bool =
     if remove_mean:
         a = a - a.mean()
     n = a.size
-    w = _signal.get_window(window, n, fftbins=True)
+    if window == "hann":  # periodic Hann (as scipy.signal.get_window(..., fftbins=True))
+        w = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
+    elif window in ("boxcar", "rect", "none"):
+        w = np.ones(n)
+    else:
+        from scipy import signal as _signal
+        w = _signal.get_window(window, n, fftbins=True)
     X = np.fft.rfft(a * w)
     amp = np.abs(X) * 2.0 / w.sum()
     amp[0] /= 2.0

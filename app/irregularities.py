@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from scipy import signal as _signal
 from scipy.interpolate import CubicSpline
 
 from app.data import iso3095
@@ -310,6 +309,8 @@ def one_third_octave_levels(x_m, r_m, band_centres_m=None, window: str = "hann",
     nseg = x.size
     seg = segment_length_m if segment_length_m is not None else 45.0 * c.max()
     nseg = int(min(x.size, round(seg / dx)))
+    from scipy import signal as _signal
+
     f, psd = _signal.welch(r, fs=1.0 / dx, window=window, nperseg=nseg, noverlap=nseg // 2,
                            detrend="constant", scaling="density", return_onesided=True)
     df = f[1] - f[0]

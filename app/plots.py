@@ -1,0 +1,121 @@
+"""PNG plots of one run; they read a RunResult (or a results file path), never the simulation.
+
+- plot_force_vs_distance: contact force per wheel vs travelled distance, the irregularity on a
+  second axis (scaled to the force axis range, as in the method's figures).
+- plot_stress_vs_angle: material-point sigma_yy vs wheelset rotation angle (worst point by default).
+- plot_spectra: one-sided amplitude spectra of the contact force and the material-point stress,
+  with resonance frequencies marked by labelled vertical lines.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _as_result(result):
+    from app.results import RunResult
+    return result if isinstance(result, RunResult) else RunResult.load(result)
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_force_vs_distance(result, path, wheels=None, title: str | None = None) -> Path:
+    res = _as_result(result)
+    names = list(res.wheel_names) if wheels is None else list(wheels)
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    x = res.travelled_distance_m
+    for name in names:
+        i = res.wheel_names.index(name)
+        ax.plot(x, res.contact_force_n[:, i] / 1e3, lw=0.8, label=f"Q {name}")
+    ax.axhline(float(np.mean(res.q_static_n)) / 1e3, color="k", lw=0.6, ls=":", label="static")
+    ax.set_xlabel("travelled distance (m)")
+    ax.set_ylabel("vertical contact force (kN)")
+    ax2 = ax.twinx()
+    i0 = res.wheel_names.index(names[0])
+    ax2.plot(x, res.irregularity_m[:, i0] * 1e6, color="0.5", lw=0.6, alpha=0.7, label=f"irregularity {names[0]}")
+    ax2.set_ylabel("irregularity r (um)")
+    rmax = float(np.max(np.abs(res.irregularity_m[:, i0]))) * 1e6
+    if rmax > 0:  # put the irregularity in the lower part of the axis, scaled to +-rmax
+        ax2.set_ylim(-rmax, 3 * rmax)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
+    ax.set_title(title or f"contact force, {res.speed_m_per_s * 3.6:.0f} km/h, {res.excitation_type}")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_stress_vs_angle(result, path, theta0_rad: float | None = None, title: str | None = None) -> Path:
+    from app import stresses as stm
+
+    res = _as_result(result)
+    if res.section_stress_pa is None:
+        raise ValueError("the result holds no section stresses")
+    m = res.analysis_mask()
+    t = res.time_s[m]
+    S = res.section_stress_pa[m]
+    if theta0_rad is None:
+        mp = stm.worst_material_point(S, res.section_angles_rad, t, res.omega_rad_per_s)
+    else:
+        mp = stm.chosen_material_point(S, res.section_angles_rad, t, res.omega_rad_per_s, theta0_rad)
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ang = np.degrees(res.omega_rad_per_s * t)
+    ax.plot(ang, mp.stress_pa / 1e6, lw=0.8, label=f"material point theta0 = {np.degrees(mp.theta0_rad):.1f} deg")
+    if res.sigma_static_pa is not None:
+        ss = stm.static_reference_stress(res.sigma_static_pa, res.section_angles_rad) / 1e6
+        ax.axhline(ss, color="k", ls=":", lw=0.7, label=f"static +-{ss:.1f} MPa")
+        ax.axhline(-ss, color="k", ls=":", lw=0.7)
+        ax.axhline(1.25 * ss, color="r", ls="--", lw=0.7, label="EN 13103 x1.25")
+        ax.axhline(-1.25 * ss, color="r", ls="--", lw=0.7)
+    ax.set_xlabel("wheelset rotation angle (deg)")
+    ax.set_ylabel("axial stress sigma_yy (MPa)")
+    ax.set_title(title or f"axle stress at {res.section_name or 'section'}")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_spectra(result, path, resonances_hz: dict | None = None, f_max_hz: float | None = 3000.0) -> Path:
+    from app import dynamic_factors as dfm
+    from app import stresses as stm
+
+    res = _as_result(result)
+    if resonances_hz is None:
+        resonances_hz = res.metadata.get("resonances_hz", {}) or {}
+    m = res.analysis_mask()
+    t = res.time_s[m]
+    dt = float(np.mean(np.diff(t)))
+    has_stress = res.section_stress_pa is not None
+    fig, axes = plt.subplots(2 if has_stress else 1, 1, figsize=(9, 6.5 if has_stress else 4), squeeze=False)
+    ax = axes[0, 0]
+    for i, name in enumerate(res.wheel_names):
+        f, A = dfm.amplitude_spectrum(res.contact_force_n[m, i], dt)
+        ax.semilogy(f, np.maximum(A, 1e-3), lw=0.7, label=f"Q {name}")
+    ax.set_ylabel("force amplitude (N)")
+    if has_stress:
+        mp = stm.worst_material_point(res.section_stress_pa[m], res.section_angles_rad, t, res.omega_rad_per_s)
+        f, A = dfm.amplitude_spectrum(mp.stress_pa, dt)
+        axes[1, 0].semilogy(f, np.maximum(A / 1e6, 1e-9), lw=0.7, color="C3", label="worst material point")
+        axes[1, 0].set_ylabel("stress amplitude (MPa)")
+    for a in axes[:, 0]:
+        for label, fr in resonances_hz.items():
+            a.axvline(float(fr), color="0.4", ls="--", lw=0.6)
+            a.text(float(fr), 1.0, f" {label}", rotation=90, va="top", ha="left", fontsize=7,
+                   transform=a.get_xaxis_transform())
+        if f_max_hz:
+            a.set_xlim(0, f_max_hz)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8, loc="upper right")
+    axes[-1, 0].set_xlabel("frequency (Hz)")
+    return _save(fig, path)

@@ -1,0 +1,416 @@
+"""Results of one coupled run: the RunResult object, its self-describing HDF5 file, summary.json.
+
+File layout (format "axlestress-run", version 1), written atomically (temporary file in the same
+directory, then os.replace, so a crash never leaves a half-written file and never harms an
+existing one). No pickle: arrays are HDF5 datasets, the case and metadata are JSON text.
+
+    /                   attrs: format, format_version, code_version, package_version, created_utc,
+                        speed_m_per_s, omega_rad_per_s, wheelset_model, excitation_type, and when
+                        known seed, wall_time_s, n_steps, excitation_frequency_hz,
+                        corrugation_depth_pp_m, analysis_start_m, section_name
+    /case_json          the full validated case (JSON text)
+    /metadata_json      free-form JSON metadata (resonances, timings, solver settings, ...)
+    /time_histories/*   datasets with attrs ``units`` and ``description`` (see RUN_FIELDS)
+    /section/angles_rad, /section/static_stress_pa, /q_static_n, /wheel_names
+
+RunResult fields (the lead fills them from the simulation; n_t samples, n_w wheels, n_p section
+points):
+
+- time_s (n_t,) s: simulated time of each recorded sample.
+- travelled_distance_m (n_t,) m: position x of the wheelset (the contact points) along the track.
+- contact_force_n (n_t, n_w) N: vertical (normal) contact force per wheel, >= 0.
+- wheel_displacement_m (n_t, n_w) m: vertical wheel displacement at the contact point (up +).
+- rail_displacement_m (n_t, n_w) m: vertical rail displacement under the contact (up +).
+- irregularity_m (n_t, n_w) m: r(x) seen by each contact (app/irregularities.py convention).
+- section_stress_pa (n_t, n_p) Pa or None: spatial sigma_yy at the stress section's points.
+- section_angles_rad (n_p,) rad: their spatial angles (about +y from +z towards +x).
+- omega_rad_per_s: spin speed V/R0; speed_m_per_s: V.
+- q_static_n (n_w,) N: static contact force per wheel (after static equilibrium).
+- sigma_static_pa (n_p,) Pa or None: the static spatial sigma_yy field at the section points;
+  sigma_s,max = max over theta of |field| (app.stresses.static_reference_stress).
+- wheel_names: names of the contact columns ("left", "right").
+- case: the full case dict; metadata: JSON-able dict (e.g. "resonances_hz": {name: Hz}).
+- seed, wall_time_s, n_steps, wheelset_model ("flexible" | "rigid"), excitation_type,
+  excitation_frequency_hz (V/lambda for corrugation, V/(2 pi R) for a flat, None otherwise),
+  corrugation_depth_pp_m (harmonic excitation), analysis_start_m (factors use samples with
+  travelled distance >= this; None = all), section_name, modal_coordinates (n_t, n_modes) or None.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "axlestress-run"
+FORMAT_VERSION = 1
+
+#: name -> (units, description, per-wheel?) of the time-history datasets
+RUN_FIELDS = {
+    "time_s": ("s", "simulated time", False),
+    "travelled_distance_m": ("m", "travelled distance of the wheelset (contact position x)", False),
+    "contact_force_n": ("N", "vertical contact force per wheel (n_t, n_wheels)", True),
+    "wheel_displacement_m": ("m", "vertical wheel displacement at the contact point, up positive", True),
+    "rail_displacement_m": ("m", "vertical rail displacement under the contact, up positive", True),
+    "irregularity_m": ("m", "irregularity r(x) at each contact (r > 0: more penetration)", True),
+    "section_stress_pa": ("Pa", "spatial axial stress sigma_yy at the section points (n_t, n_points)", False),
+    "modal_coordinates": ("1", "wheelset modal coordinates (n_t, n_modes), mass-normalised", False),
+}
+
+_OPTIONAL_ATTRS = ("seed", "wall_time_s", "n_steps", "excitation_frequency_hz", "corrugation_depth_pp_m",
+                   "analysis_start_m")
+
+
+class ResultsError(ValueError):
+    """Invalid results content (NaN, wrong shape) or an unreadable results file."""
+
+
+def code_version() -> str:
+    """``git describe --always --dirty --tags`` of the checkout holding this file, else 'unknown'."""
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty", "--tags"], cwd=Path(__file__).resolve().parent,
+                             capture_output=True, text=True, timeout=5)
+        if out.returncode == 0 and out.stdout.strip():
+            return out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return "unknown"
+
+
+def package_version() -> str:
+    from app import __version__
+    return __version__
+
+
+def _atomic_write(path, writer) -> Path:
+    """Call writer(tmp_path) then os.replace(tmp_path, path); remove the temporary on failure."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        writer(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def _check_json(name, obj, where=""):
+    """Reject NaN/inf anywhere in a JSON-able structure (naming the key)."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _check_json(name, v, f"{where}.{k}" if where else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _check_json(name, v, f"{where}[{i}]")
+    elif isinstance(obj, (float, np.floating)) and not math.isfinite(float(obj)):
+        raise ResultsError(f"{name}: {where or 'value'} = {obj!r} is not finite")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        return float(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, (_dt.date, _dt.datetime)):
+        return obj.isoformat()
+    return obj
+
+
+def write_summary_json(path, summary: dict) -> Path:
+    """Write a summary dict as JSON atomically; NaN/inf anywhere is rejected (ResultsError)."""
+    data = _jsonable(summary)
+    _check_json("summary", data)
+    text = json.dumps(data, indent=2, sort_keys=True, allow_nan=False)
+
+    def writer(tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    return _atomic_write(path, writer)
+
+
+def _opt_array(a):
+    return None if a is None else np.asarray(a, dtype=float)
+
+
+@dataclass
+class RunResult:
+    """Time histories and facts of one run; see the module docstring for every field."""
+
+    time_s: np.ndarray
+    travelled_distance_m: np.ndarray
+    contact_force_n: np.ndarray
+    wheel_displacement_m: np.ndarray
+    rail_displacement_m: np.ndarray
+    irregularity_m: np.ndarray
+    section_stress_pa: np.ndarray | None
+    section_angles_rad: np.ndarray | None
+    omega_rad_per_s: float
+    speed_m_per_s: float
+    q_static_n: np.ndarray
+    sigma_static_pa: np.ndarray | None
+    case: dict = field(default_factory=dict)
+    metadata: dict = field(default_factory=dict)
+    wheel_names: tuple = ("left", "right")
+    seed: int | None = None
+    wall_time_s: float | None = None
+    n_steps: int | None = None
+    wheelset_model: str = "flexible"
+    excitation_type: str = "none"
+    excitation_frequency_hz: float | None = None
+    corrugation_depth_pp_m: float | None = None
+    analysis_start_m: float | None = None
+    section_name: str = ""
+    modal_coordinates: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.time_s = np.asarray(self.time_s, dtype=float)
+        self.travelled_distance_m = np.asarray(self.travelled_distance_m, dtype=float)
+        for name in ("contact_force_n", "wheel_displacement_m", "rail_displacement_m", "irregularity_m"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.ndim == 1:
+                a = a[:, None]
+            setattr(self, name, a)
+        self.section_stress_pa = _opt_array(self.section_stress_pa)
+        self.section_angles_rad = _opt_array(self.section_angles_rad)
+        self.sigma_static_pa = _opt_array(self.sigma_static_pa)
+        self.modal_coordinates = _opt_array(self.modal_coordinates)
+        self.q_static_n = np.atleast_1d(np.asarray(self.q_static_n, dtype=float))
+        self.wheel_names = tuple(self.wheel_names)
+        self.omega_rad_per_s = float(self.omega_rad_per_s)
+        self.speed_m_per_s = float(self.speed_m_per_s)
+        self.validate()
+
+    # --- validation -------------------------------------------------------------------------
+    def validate(self) -> None:
+        """Shapes consistent and every number finite (ResultsError naming the field)."""
+        n_t = self.time_s.size
+        if self.time_s.ndim != 1 or n_t < 1:
+            raise ResultsError(f"time_s must be 1-D and non-empty, got shape {self.time_s.shape}")
+        n_w = len(self.wheel_names)
+        checks = {"travelled_distance_m": (n_t,), "contact_force_n": (n_t, n_w), "wheel_displacement_m": (n_t, n_w),
+                  "rail_displacement_m": (n_t, n_w), "irregularity_m": (n_t, n_w), "q_static_n": (n_w,)}
+        for name, shape in checks.items():
+            a = getattr(self, name)
+            if a.shape != shape:
+                raise ResultsError(f"{name} has shape {a.shape}, expected {shape}")
+        if self.section_stress_pa is not None:
+            if self.section_angles_rad is None or self.section_stress_pa.shape != (n_t, self.section_angles_rad.size):
+                raise ResultsError(f"section_stress_pa {self.section_stress_pa.shape} must be (n_t, len(section_angles_rad))")
+            if self.sigma_static_pa is not None and self.sigma_static_pa.shape != self.section_angles_rad.shape:
+                raise ResultsError(f"sigma_static_pa {self.sigma_static_pa.shape} must match section_angles_rad")
+        if self.modal_coordinates is not None and self.modal_coordinates.shape[0] != n_t:
+            raise ResultsError(f"modal_coordinates {self.modal_coordinates.shape} must have n_t = {n_t} rows")
+        for name in list(RUN_FIELDS) + ["section_angles_rad", "sigma_static_pa", "q_static_n"]:
+            a = getattr(self, name)
+            if a is not None and not np.all(np.isfinite(a)):
+                bad = np.argwhere(~np.isfinite(np.atleast_1d(a)))[0]
+                raise ResultsError(f"{name} contains a non-finite value at index {tuple(int(i) for i in bad)}")
+        for name in ("omega_rad_per_s", "speed_m_per_s") + _OPTIONAL_ATTRS:
+            v = getattr(self, name)
+            if v is not None and not math.isfinite(float(v)):
+                raise ResultsError(f"{name} = {v!r} is not finite")
+        _check_json("case", _jsonable(self.case))
+        _check_json("metadata", _jsonable(self.metadata))
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.wheel_names)
+
+    @property
+    def rotation_angle_rad(self) -> np.ndarray:
+        """Wheelset rotation angle Omega t (rad)."""
+        return self.omega_rad_per_s * self.time_s
+
+    def analysis_mask(self) -> np.ndarray:
+        if self.analysis_start_m is None:
+            return np.ones(self.time_s.size, dtype=bool)
+        return self.travelled_distance_m >= self.analysis_start_m
+
+    # --- HDF5 I/O ---------------------------------------------------------------------------
+    def save(self, path) -> Path:
+        """Write the self-describing HDF5 file atomically; returns the path."""
+        import h5py
+
+        self.validate()
+        case_text = json.dumps(_jsonable(self.case), sort_keys=True, allow_nan=False)
+        meta = dict(_jsonable(self.metadata))
+        meta_text = json.dumps(meta, sort_keys=True, allow_nan=False)
+
+        def writer(tmp):
+            with h5py.File(tmp, "w") as h:
+                h.attrs["format"] = FORMAT
+                h.attrs["format_version"] = FORMAT_VERSION
+                h.attrs["code_version"] = meta.get("code_version", code_version())
+                h.attrs["package_version"] = meta.get("package_version", package_version())
+                h.attrs["created_utc"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+                h.attrs["speed_m_per_s"] = self.speed_m_per_s
+                h.attrs["omega_rad_per_s"] = self.omega_rad_per_s
+                h.attrs["wheelset_model"] = self.wheelset_model
+                h.attrs["excitation_type"] = self.excitation_type
+                h.attrs["section_name"] = self.section_name
+                for name in _OPTIONAL_ATTRS:
+                    v = getattr(self, name)
+                    if v is not None:
+                        h.attrs[name] = v
+                h.create_dataset("case_json", data=case_text)
+                h.create_dataset("metadata_json", data=meta_text)
+                h.create_dataset("wheel_names", data=json.dumps(list(self.wheel_names)))
+                d = h.create_dataset("q_static_n", data=self.q_static_n)
+                d.attrs["units"] = "N"
+                d.attrs["description"] = "static contact force per wheel"
+                _write_histories(h, self)
+                sec = h.create_group("section")
+                if self.section_angles_rad is not None:
+                    d = sec.create_dataset("angles_rad", data=self.section_angles_rad)
+                    d.attrs["units"] = "rad"
+                    d.attrs["description"] = "spatial angle of the section points about +y from +z towards +x"
+                if self.sigma_static_pa is not None:
+                    d = sec.create_dataset("static_stress_pa", data=self.sigma_static_pa)
+                    d.attrs["units"] = "Pa"
+                    d.attrs["description"] = "static spatial sigma_yy at the section points"
+
+        return _atomic_write(path, writer)
+
+    @classmethod
+    def load(cls, path) -> "RunResult":
+        import h5py
+
+        path = Path(path)
+        try:
+            h = h5py.File(path, "r")
+        except OSError as e:
+            raise ResultsError(f"cannot read results file {path}: {e}") from None
+        with h:
+            if h.attrs.get("format") != FORMAT:
+                raise ResultsError(f"{path} is not an {FORMAT} file (format = {h.attrs.get('format')!r})")
+            if int(h.attrs["format_version"]) > FORMAT_VERSION:
+                raise ResultsError(f"{path}: format_version {h.attrs['format_version']} is newer than {FORMAT_VERSION}")
+            th = h["time_histories"]
+            kw = {name: (th[name][()] if name in th else None) for name in RUN_FIELDS}
+            meta = json.loads(_str(h["metadata_json"][()]))
+            meta.setdefault("code_version", _str(h.attrs["code_version"]))
+            meta.setdefault("package_version", _str(h.attrs["package_version"]))
+            meta.setdefault("created_utc", _str(h.attrs["created_utc"]))
+            opt = {}
+            for name in _OPTIONAL_ATTRS:
+                if name in h.attrs:
+                    v = h.attrs[name]
+                    opt[name] = int(v) if name in ("seed", "n_steps") else float(v)
+            sec = h["section"]
+            return cls(case=json.loads(_str(h["case_json"][()])), metadata=meta,
+                       wheel_names=tuple(json.loads(_str(h["wheel_names"][()]))),
+                       q_static_n=h["q_static_n"][()],
+                       section_angles_rad=sec["angles_rad"][()] if "angles_rad" in sec else None,
+                       sigma_static_pa=sec["static_stress_pa"][()] if "static_stress_pa" in sec else None,
+                       speed_m_per_s=float(h.attrs["speed_m_per_s"]), omega_rad_per_s=float(h.attrs["omega_rad_per_s"]),
+                       wheelset_model=_str(h.attrs["wheelset_model"]), excitation_type=_str(h.attrs["excitation_type"]),
+                       section_name=_str(h.attrs["section_name"]), **opt, **kw)
+
+    # --- plots (delegated) ------------------------------------------------------------------
+    def plot_force(self, path, **kw):
+        from app import plots
+        return plots.plot_force_vs_distance(self, path, **kw)
+
+    def plot_stress(self, path, **kw):
+        from app import plots
+        return plots.plot_stress_vs_angle(self, path, **kw)
+
+    def plot_spectra(self, path, **kw):
+        from app import plots
+        return plots.plot_spectra(self, path, **kw)
+
+
+def _str(v) -> str:
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def _write_histories(h, result: RunResult) -> None:
+    g = h.create_group("time_histories")
+    for name, (units, desc, _) in RUN_FIELDS.items():
+        a = getattr(result, name)
+        if a is None:
+            continue
+        d = g.create_dataset(name, data=a, compression="gzip" if a.size > 4096 else None, shuffle=a.size > 4096)
+        d.attrs["units"] = units
+        d.attrs["description"] = desc
+
+
+# ---------------------------------------------------------------------------------------------
+def summarise(result: RunResult) -> dict:
+    """Scalars of summary.json from a RunResult (over the samples after analysis_start_m).
+
+    Keys: k_q (max over wheels), k_sigma, q_static_n (of the wheel giving k_q), q_max_n, q_min_n,
+    q_pp_n (largest over wheels), sigma_static_mpa, sigma_max_mpa (max |sigma| of the worst
+    material point), sigma_pp_mpa (largest range over material points), loss_of_contact,
+    loss_of_contact_duration_s (largest over wheels), corrugation_depth_pp_m,
+    excitation_frequency_hz, q_excitation_amplitude_n (wheel giving k_q), wall_time_s, n_steps,
+    wheelset_model; plus en13103_factor, k_q_exceeds_en13103, k_sigma_exceeds_en13103,
+    worst_point_theta0_rad and per_wheel {name: {...}}. Stress keys are None without stresses.
+    """
+    from app import dynamic_factors as dfm
+    from app import stresses as stm
+
+    m = result.analysis_mask()
+    if np.count_nonzero(m) < 2:
+        raise ResultsError(f"fewer than 2 samples after analysis_start_m = {result.analysis_start_m}")
+    t = result.time_s[m]
+    F = result.contact_force_n[m]
+    per, overall = dfm.force_factor(F, result.q_static_n)
+    iw = per.index(overall)
+    per_wheel = {}
+    loc_any, loc_dur = False, 0.0
+    for i, name in enumerate(result.wheel_names):
+        loc = dfm.loss_of_contact(F[:, i], t)
+        loc_any |= loc.occurred
+        loc_dur = max(loc_dur, loc.duration_s)
+        per_wheel[name] = {"k_q": per[i].value, "q_static_n": float(result.q_static_n[i]), "q_max_n": float(F[:, i].max()),
+                           "q_min_n": float(F[:, i].min()), "q_pp_n": dfm.peak_to_peak(F[:, i]),
+                           "loss_of_contact": loc.occurred, "loss_of_contact_duration_s": loc.duration_s,
+                           "loss_of_contact_events": loc.n_events}
+    q_exc = None
+    f_exc = result.excitation_frequency_hz
+    if f_exc is not None and (t[-1] - t[0]) * f_exc >= 1.0:
+        q_exc = dfm.excitation_amplitude(F[:, iw], t, f_exc)
+    out = {"k_q": overall.value, "q_static_n": overall.static, "q_max_n": float(F.max()), "q_min_n": float(F.min()),
+           "q_pp_n": max(v["q_pp_n"] for v in per_wheel.values()), "loss_of_contact": bool(loc_any),
+           "loss_of_contact_duration_s": float(loc_dur), "corrugation_depth_pp_m": result.corrugation_depth_pp_m,
+           "excitation_frequency_hz": f_exc, "q_excitation_amplitude_n": q_exc, "wall_time_s": result.wall_time_s,
+           "n_steps": result.n_steps, "wheelset_model": result.wheelset_model, "excitation_type": result.excitation_type,
+           "speed_kmh": result.speed_m_per_s * 3.6, "en13103_factor": dfm.EN13103_DYNAMIC_FACTOR,
+           "k_q_exceeds_en13103": overall.exceeds_en13103, "k_q_wheel": result.wheel_names[iw], "per_wheel": per_wheel,
+           "k_sigma": None, "sigma_static_mpa": None, "sigma_max_mpa": None, "sigma_pp_mpa": None,
+           "k_sigma_exceeds_en13103": None, "worst_point_theta0_rad": None, "seed": result.seed}
+    if result.section_stress_pa is not None and result.sigma_static_pa is not None:
+        S = result.section_stress_pa[m]
+        th = result.section_angles_rad
+        worst = stm.worst_material_point(S, th, t, result.omega_rad_per_s, criterion="max_abs")
+        wr = stm.worst_material_point(S, th, t, result.omega_rad_per_s, criterion="range")
+        s_static = stm.static_reference_stress(result.sigma_static_pa, th)
+        ks = dfm.stress_factor(worst.stress_pa, s_static)
+        out.update({"k_sigma": ks.value, "sigma_static_mpa": s_static / 1e6, "sigma_max_mpa": worst.max_abs_pa / 1e6,
+                    "sigma_pp_mpa": wr.range_pa / 1e6, "k_sigma_exceeds_en13103": ks.exceeds_en13103,
+                    "worst_point_theta0_rad": worst.theta0_rad})
+    return _jsonable(out)
