@@ -154,3 +154,62 @@ def test_bad_input_errors():
     hc = HertzContact.from_dict({"wheel_rolling_radius_m": 0.46, "wheel_transverse_radius_m": "inf"})
     assert hc == HertzContact()
     assert hash(hc) == hash(HertzContact())
+
+
+# --- Kalker coefficients and FASTSIM flexibilities ------------------------------------------
+from app.kalker import KalkerRangeError, fastsim_flexibilities, kalker_coefficients  # noqa: E402
+
+
+def test_kalker_table_rows_and_nu_interpolation():
+    # table rows at the tabulated nu are returned exactly (interpolation through the nodes)
+    k = kalker_coefficients(0.5, 0.25)
+    assert (k.c11, k.c22, k.c23, k.c33) == pytest.approx((3.62, 3.01, 0.929, 1.93), abs=1e-12)
+    k = kalker_coefficients(1 / 0.6, 0.5)  # b/a = 0.6
+    assert (k.c11, k.c22, k.c23) == pytest.approx((5.80, 5.04, 2.50), abs=1e-12)
+    # nu = 0.28 values of reference-data.md 3a (computed there with CONTACT's formula, printed
+    # to 3 decimals): tolerance 5e-4 absolute
+    ref = {0.5: (3.734, 3.026, 0.943, 1.958), 1.0: (4.226, 3.705, 1.488, 1.187),
+           1 / 0.8: (4.465, 4.035, 1.772, 1.031), 1 / 0.5: (5.204, 4.971, 2.657, 0.799)}
+    for g, vals in ref.items():
+        k = kalker_coefficients(g, 0.28)
+        assert (k.c11, k.c22, k.c23, k.c33) == pytest.approx(vals, abs=5e-4)
+    # the project's contact (a/b = 1.33), printed to 2 decimals: tolerance 5e-3
+    hc = HertzContact.from_radii(0.46, 0.30, poisson_ratio=0.28)
+    k = kalker_coefficients(hc.a_over_b, 0.28)
+    assert (k.c11, k.c22, k.c23, k.c33) == pytest.approx((4.55, 4.14, 1.87, 0.99), abs=5e-3)
+    # independent physics checks: at nu = 0 longitudinal and lateral coefficients coincide
+    # (C11 = C22, table property), and for a << b they approach Kalker's asymptotes
+    # C11 -> pi^2 / (4 (1 - nu)), C22 -> pi^2 / 4 (within 3 % at a/b = 0.1, where the next term
+    # of the expansion is still a few per cent)
+    for g in (0.1, 0.7, 1.0, 2.5):
+        k0 = kalker_coefficients(g, 0.0)
+        assert k0.c11 == pytest.approx(k0.c22, abs=1e-12)
+    k = kalker_coefficients(0.1, 0.25)
+    assert k.c11 == pytest.approx(math.pi ** 2 / (4 * 0.75), rel=0.03)
+    assert k.c22 == pytest.approx(math.pi ** 2 / 4, rel=0.03)
+    with pytest.raises(KalkerRangeError, match="a_over_b"):
+        kalker_coefficients(20.0, 0.3)
+    with pytest.raises(KalkerRangeError, match="poisson_ratio"):
+        kalker_coefficients(1.0, 0.6)
+
+
+def test_fastsim_flexibilities_reproduce_linear_theory_by_quadrature():
+    """Full adhesion in the simplified theory: traction p = (w / L) (a(y) - x) marched from the
+    leading edge x = a(y) = a sqrt(1 - y^2/b^2) (longitudinal, lateral creepage) and
+    p_y = (phi / (2 L3)) (a(y)^2 - x^2) (spin). Integrating numerically over the ellipse must give
+    Kalker's linear forces G c^2 C11 xi, G c^2 C22 eta, G c^3 C23 phi."""
+    hc = HertzContact.from_radii(0.46, 0.30)
+    patch = hc.ellipse(60e3)
+    a, b, G = patch.a_m, patch.b_m, hc.shear_modulus_pa
+    k = kalker_coefficients(hc.a_over_b, hc.poisson_ratio)
+    L1, L2, L3 = fastsim_flexibilities(a, b, G, k)
+    xi, eta, phi = 1e-4, 2e-4, 0.05
+    ay = lambda y: a * math.sqrt(max(0.0, 1 - (y / b) ** 2))
+    Fx = integrate.dblquad(lambda x, y: xi / L1 * (ay(y) - x), -b, b, lambda y: -ay(y), ay)[0]
+    Fy = integrate.dblquad(lambda x, y: eta / L2 * (ay(y) - x), -b, b, lambda y: -ay(y), ay)[0]
+    Fs = integrate.dblquad(lambda x, y: phi / (2 * L3) * (ay(y) ** 2 - x ** 2), -b, b, lambda y: -ay(y), ay)[0]
+    c = math.sqrt(a * b)
+    # quadrature accuracy ~1e-8 (square-root edge): tolerance 1e-6 relative
+    assert Fx == pytest.approx(G * c * c * k.c11 * xi, rel=1e-6)
+    assert Fy == pytest.approx(G * c * c * k.c22 * eta, rel=1e-6)
+    assert Fs == pytest.approx(G * c ** 3 * k.c23 * phi, rel=1e-6)
