@@ -609,3 +609,51 @@ def check_contact_patch(irregularity, contact_patch_length_m: float) -> None:
         if lam is not None and lam < L:
             raise IrregularityError(f"{type(c).__name__}: shortest wavelength {lam:.4g} m is shorter than the contact "
                                     f"patch length 2a = {L:.4g} m; allowed range [{L:.4g}, inf) m")
+
+
+# ---------------------------------------------------------------------------------------------
+IRREGULARITY_TYPES = {
+    "harmonic": HarmonicCorrugation,
+    "random": RandomRoughness,
+    "wheelflat": WheelFlat,
+    "raildip": RailDip,
+    "out_of_round": WheelOutOfRoundness,
+}
+
+
+def irregularity_from_dict(d: dict):
+    """Build one irregularity from a plain dict with a ``type`` key (see IRREGULARITY_TYPES).
+
+    - harmonic: either depth_pp_m, or iso3095_multiple (+ optional iso3095_edition) -> from_iso3095;
+    - random: band_centres_m + band_levels_db, or (default) the ISO 3095 limit with optional
+      iso3095_multiple, iso3095_edition, wavelength_min_m, wavelength_max_m; plus seed, period_m, ...
+    - wheelflat, raildip, out_of_round: the class's own parameters.
+    Unknown keys raise IrregularityError naming them.
+    """
+    d = dict(d)
+    typ = d.pop("type", None)
+    if typ not in IRREGULARITY_TYPES:
+        raise IrregularityError(f"type = {typ!r} must be one of {sorted(IRREGULARITY_TYPES)}")
+    cls = IRREGULARITY_TYPES[typ]
+    if typ == "harmonic" and "iso3095_multiple" in d:
+        if "depth_pp_m" in d:
+            raise IrregularityError("give either depth_pp_m or iso3095_multiple for a harmonic corrugation, not both")
+        allowed = {"wavelength_m", "iso3095_multiple", "iso3095_edition", "phase_rad", "wheels"}
+        unknown = set(d) - allowed
+        if unknown:
+            raise IrregularityError(f"unknown harmonic parameter(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        if "wavelength_m" not in d:
+            raise IrregularityError("harmonic corrugation needs wavelength_m")
+        return HarmonicCorrugation.from_iso3095(d["wavelength_m"], d["iso3095_multiple"], d.get("iso3095_edition", "2005"),
+                                                phase_rad=d.get("phase_rad", 0.0), wheels=d.get("wheels", WHEELS))
+    if typ == "random" and "band_centres_m" not in d:
+        allowed = {"iso3095_multiple", "iso3095_edition", "wavelength_min_m", "wavelength_max_m", "seed", "period_m",
+                   "sample_spacing_m", "wheels"}
+        unknown = set(d) - allowed
+        if unknown:
+            raise IrregularityError(f"unknown random-roughness parameter(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        kw = {k: d[k] for k in ("seed", "period_m", "sample_spacing_m", "wheels") if k in d}
+        return RandomRoughness.iso3095(wavelength_min_m=d.get("wavelength_min_m", 0.02),
+                                       wavelength_max_m=d.get("wavelength_max_m", 0.40),
+                                       edition=d.get("iso3095_edition", "2005"), multiple=d.get("iso3095_multiple", 1.0), **kw)
+    return cls.from_dict(d)

@@ -359,8 +359,10 @@ def _write_histories(h, result: RunResult) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-def summarise(result: RunResult) -> dict:
+def summarise(result: RunResult, theta0_rad: float | None = None) -> dict:
     """Scalars of summary.json from a RunResult (over the samples after analysis_start_m).
+
+    theta0_rad: a user-chosen material point for k_sigma / sigma_max (default: the worst point).
 
     Keys: k_q (max over wheels), k_sigma, q_static_n (of the wheel giving k_q), q_max_n, q_min_n,
     q_pp_n (largest over wheels), sigma_static_mpa, sigma_max_mpa (max |sigma| of the worst
@@ -406,11 +408,14 @@ def summarise(result: RunResult) -> dict:
     if result.section_stress_pa is not None and result.sigma_static_pa is not None:
         S = result.section_stress_pa[m]
         th = result.section_angles_rad
-        worst = stm.worst_material_point(S, th, t, result.omega_rad_per_s, criterion="max_abs")
+        if theta0_rad is None:
+            worst = stm.worst_material_point(S, th, t, result.omega_rad_per_s, criterion="max_abs")
+        else:
+            worst = stm.chosen_material_point(S, th, t, result.omega_rad_per_s, theta0_rad)
         wr = stm.worst_material_point(S, th, t, result.omega_rad_per_s, criterion="range")
         s_static = stm.static_reference_stress(result.sigma_static_pa, th)
         ks = dfm.stress_factor(worst.stress_pa, s_static)
         out.update({"k_sigma": ks.value, "sigma_static_mpa": s_static / 1e6, "sigma_max_mpa": worst.max_abs_pa / 1e6,
                     "sigma_pp_mpa": wr.range_pa / 1e6, "k_sigma_exceeds_en13103": ks.exceeds_en13103,
-                    "worst_point_theta0_rad": worst.theta0_rad})
+                    "worst_point_theta0_rad": worst.theta0_rad, "material_point": worst.criterion})
     return _jsonable(out)

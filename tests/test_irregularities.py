@@ -255,3 +255,20 @@ def test_bad_input_errors():
         RandomRoughness.iso3095(seed=-1)
     with pytest.raises(IrregularityError, match="band_levels_db"):
         RandomRoughness(band_centres_m=(0.1,), band_levels_db=(float("nan"),))
+
+
+def test_irregularity_from_dict():
+    from app.irregularities import irregularity_from_dict
+    h = irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "iso3095_multiple": 10})
+    assert h.depth_pp_m == pytest.approx(48.4e-6, abs=5e-8)
+    assert irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "depth_pp_m": 1e-5}).depth_pp_m == 1e-5
+    r = irregularity_from_dict({"type": "random", "seed": 3})
+    assert r == RandomRoughness.iso3095(seed=3)
+    f = irregularity_from_dict({"type": "wheelflat", "length_m": 0.05, "wheels": ["left"]})
+    assert f.wheels == ("left",)
+    with pytest.raises(IrregularityError, match="type"):
+        irregularity_from_dict({"type": "pothole"})
+    with pytest.raises(IrregularityError, match="unknown"):
+        irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "iso3095_multiple": 1, "depth": 1})
+    with pytest.raises(IrregularityError, match="not both"):
+        irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "iso3095_multiple": 1, "depth_pp_m": 1e-6})

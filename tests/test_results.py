@@ -107,6 +107,10 @@ def test_summary_values_on_analytic_run(tmp_path):
     assert s["sigma_pp_mpa"] == pytest.approx(2 * 39 * 1.1, rel=2e-3)
     assert s["loss_of_contact"] is False and s["loss_of_contact_duration_s"] == 0.0
     assert s["k_q_exceeds_en13103"] is False
+    # a chosen point: theta0 = 0 is at the top (cos = 1) at t = 0 and meets the modulation peaks
+    # only by chance, so its k_sigma is <= the worst point's
+    sc = summarise(_result(), theta0_rad=0.0)
+    assert sc["material_point"] == "chosen" and sc["k_sigma"] <= s["k_sigma"] + 1e-12
     p = write_summary_json(tmp_path / "summary.json", s)
     assert json.loads(p.read_text())["k_q"] == s["k_q"]
 
