@@ -71,7 +71,8 @@ def test_reference_table_project_contact():
 
 def _boussinesq_displacement(x0, y0, a, b, p0):
     """Sum of both bodies' normal surface displacements at (x0, y0) under the Hertz pressure:
-    u = 1/(pi E*) * integral p(x, y)/r dA, with 1/E* = 2 (1-nu^2)/E (Johnson eq. 3.19 / 4.?).
+    u = 1/(pi E*) * integral p(x, y)/r dA, with 1/E* = 2 (1-nu^2)/E (Boussinesq point-load
+    solution summed over the pressure; Johnson, Contact Mechanics, 1985, sec. 3.2).
     In polar coordinates about (x0, y0) the 1/r cancels against the Jacobian."""
 
     def ray_length(phi):

@@ -1,5 +1,4 @@
 """Stress post-processing and dynamic factors vs analytic signals."""
-import math
 
 import numpy as np
 import pytest

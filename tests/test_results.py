@@ -1,6 +1,5 @@
 """Results file round trip, atomicity, NaN rejection, summary values on analytic signals, plots."""
 import json
-import math
 import os
 
 import numpy as np
