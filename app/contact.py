@@ -146,6 +146,10 @@ class HertzContact:
         object.__setattr__(self, "_g", g)
         object.__setattr__(self, "_K", float(ellipk(m)))
         object.__setattr__(self, "_E", float(ellipe(m)))
+        rho = 2.0 / (A + B)
+        ch = (4.0 * math.pi * self.combined_modulus_pa / 3.0) * math.sqrt(g) / (rho * self._E) \
+            * (rho * self._E / (2.0 * g * self._K)) ** 1.5
+        object.__setattr__(self, "_ch", ch)
 
     @classmethod
     def from_radii(cls, wheel_rolling_radius_m: float, rail_head_transverse_radius_m: float,
@@ -202,9 +206,7 @@ class HertzContact:
     @property
     def hertz_constant_n_per_m1_5(self) -> float:
         """C_H in F = C_H delta^1.5 (N/m^1.5)."""
-        g, K, E, rho = self._g, self._K, self._E, self._rho
-        return (4.0 * math.pi * self.combined_modulus_pa / 3.0) * math.sqrt(g) / (rho * E) \
-            * (rho * E / (2.0 * g * K)) ** 1.5
+        return self._ch
 
     # --- force-dependent quantities (vectorised over force) ----------------------------------
     def _c(self, force_n):
@@ -236,6 +238,8 @@ class HertzContact:
 
     def normal_force(self, delta_m):
         """F_n = C_H max(delta, 0)^1.5 (N), vectorised; exactly 0 without penetration."""
+        if isinstance(delta_m, float):  # scalar fast path (called every step)
+            return self.hertz_constant_n_per_m1_5 * delta_m * math.sqrt(delta_m) if delta_m > 0.0 else 0.0
         d = np.maximum(np.asarray(delta_m, dtype=float), 0.0)
         f = self.hertz_constant_n_per_m1_5 * d * np.sqrt(d)
         return f if f.ndim else float(f)

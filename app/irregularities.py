@@ -85,6 +85,18 @@ def _ret(a):
     return a if np.ndim(a) else float(a)
 
 
+def _scalar(x_m):
+    """float(x) if x is a Python/numpy scalar (finite-checked), else None (array path).
+    The scalar paths use the math module: the simulation evaluates r once per step and contact,
+    where numpy's per-call overhead (10-40 us) would dominate."""
+    if isinstance(x_m, (float, int, np.floating, np.integer)) and not isinstance(x_m, bool):
+        v = float(x_m)
+        if not math.isfinite(v):
+            raise IrregularityError("x_m contains NaN or inf")
+        return v
+    return None
+
+
 class _Base:
     """Common interface: r(x_m), __call__, from_dict."""
 
@@ -153,6 +165,9 @@ class HarmonicCorrugation(_Base):
         return speed_m_per_s / self.wavelength_m
 
     def r(self, x_m):
+        v = _scalar(x_m)
+        if v is not None:
+            return 0.5 * self.depth_pp_m * math.sin(2.0 * math.pi * v / self.wavelength_m + self.phase_rad)
         x = _finite_x(x_m)
         return _ret(0.5 * self.depth_pp_m * np.sin(2.0 * math.pi * x / self.wavelength_m + self.phase_rad))
 
@@ -269,10 +284,8 @@ class RandomRoughness(_Base):
     def r(self, x_m):
         c, h, P = self._get_spline()
         n = c.shape[1]
-        if np.ndim(x_m) == 0:  # scalar fast path (the simulation calls this every step)
-            xv = float(x_m)
-            if not math.isfinite(xv):
-                raise IrregularityError("x_m contains NaN or inf")
+        xv = _scalar(x_m)
+        if xv is not None:  # scalar fast path (the simulation calls this every step)
             u = xv % P
             i = min(int(u / h), n - 1)
             t = u - i * h
@@ -439,8 +452,22 @@ class WheelFlat(_Base):
         return R * phi, zc - R  # (|u| from the flat centre passage, r)
 
     def r(self, x_m):
-        x = _finite_x(x_m)
         R = self.wheel_radius_m
+        v = _scalar(x_m)
+        if v is not None:
+            aphi = abs((self.initial_angle_rad + v / R) % (2.0 * math.pi) - math.pi)
+            al = self._half_angle()
+            if aphi >= al:
+                return 0.0
+            if self.shape == "new":
+                return -R * (1.0 - math.cos(al - aphi))
+            u_tab, r_tab = self._table
+            du = u_tab[1] - u_tab[0]
+            q = R * aphi / du
+            i = min(int(q), u_tab.size - 2)
+            w = q - i
+            return float((1.0 - w) * r_tab[i] + w * r_tab[i + 1])
+        x = _finite_x(x_m)
         # angle of the flat centre from the bottom, wrapped to [-pi, pi)
         phi = np.mod(self.initial_angle_rad + x / R, 2.0 * math.pi) - math.pi
         aphi = np.abs(phi)
@@ -496,6 +523,10 @@ class WheelOutOfRoundness(_Base):
         return 2.0 * math.pi * self.wheel_radius_m / max(self.orders)
 
     def r(self, x_m):
+        v = _scalar(x_m)
+        if v is not None:
+            t = math.pi - v / self.wheel_radius_m
+            return sum(a * math.cos(n * t + p) for n, a, p in zip(self.orders, self.amplitudes_m, self.phases_rad))
         x = _finite_x(x_m)
         th = math.pi - x / self.wheel_radius_m
         out = np.zeros_like(th)
@@ -534,6 +565,14 @@ class RailDip(_Base):
         return self.length_m
 
     def r(self, x_m):
+        v = _scalar(x_m)
+        if v is not None:
+            u = v - self.start_m
+            if self.spacing_m is not None:
+                u = u % self.spacing_m
+            if 0.0 <= u <= self.length_m:
+                return -0.5 * self.depth_m * (1.0 - math.cos(2.0 * math.pi * u / self.length_m))
+            return 0.0
         x = _finite_x(x_m)
         u = x - self.start_m
         if self.spacing_m is not None:
@@ -557,6 +596,10 @@ class FadeIn:
         _num("start_m", self.start_m)
 
     def weight(self, x_m):
+        v = _scalar(x_m)
+        if v is not None:
+            u = min(max((v - self.start_m) / self.length_m, 0.0), 1.0)
+            return 0.5 * (1.0 - math.cos(math.pi * u))
         x = _finite_x(x_m)
         u = np.clip((x - self.start_m) / self.length_m, 0.0, 1.0)
         return _ret(0.5 * (1.0 - np.cos(math.pi * u)))
@@ -582,6 +625,13 @@ class IrregularitySum:
     def r(self, x_m, wheel: str = "left"):
         if wheel not in WHEELS:
             raise IrregularityError(f"wheel = {wheel!r} must be one of {WHEELS}")
+        v = _scalar(x_m)
+        if v is not None:
+            tot = 0.0
+            for c in self.components:
+                if wheel in c.wheels:
+                    tot += c.r(v)
+            return tot * self.fade_in.weight(v) if self.fade_in is not None else tot
         x = _finite_x(x_m)
         out = np.zeros_like(x)
         for c in self.components:

@@ -272,3 +272,24 @@ def test_irregularity_from_dict():
         irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "iso3095_multiple": 1, "depth": 1})
     with pytest.raises(IrregularityError, match="not both"):
         irregularity_from_dict({"type": "harmonic", "wavelength_m": 0.06, "iso3095_multiple": 1, "depth_pp_m": 1e-6})
+
+
+def test_scalar_fast_paths_equal_array_paths():
+    # the per-step scalar evaluation (math module) must equal the vectorised one; both are the
+    # same formula, so only round-off differs: tolerance 1e-15 m absolute (1e-19 for tables)
+    items = [HarmonicCorrugation(0.06, 1e-5, phase_rad=0.3), WheelFlat(0.05, initial_angle_rad=1.0),
+             WheelFlat(0.05, shape="rounded", initial_angle_rad=1.0),
+             WheelOutOfRoundness(orders=(1, 3), amplitudes_m=(1e-4, 2e-5)),
+             RailDip(start_m=0.5, length_m=0.4, depth_m=1e-3, spacing_m=3.0),
+             RandomRoughness.iso3095(seed=1)]
+    x = np.concatenate([np.linspace(0, 10, 2001), [WheelFlat(0.05, initial_angle_rad=1.0).first_impact_position_m()]])
+    for it in items:
+        ra = it.r(x)
+        rs = np.array([it.r(float(v)) for v in x])
+        assert np.max(np.abs(ra - rs)) < 1e-15, type(it).__name__
+    s = IrregularitySum(tuple(items), fade_in=FadeIn(2.0))
+    assert np.max(np.abs(s.r(x, "right") - np.array([s.r(float(v), "right") for v in x]))) < 1e-14
+    fade = FadeIn(2.0, start_m=1.0)
+    assert np.allclose(fade(x), [fade(float(v)) for v in x], atol=1e-16, rtol=0)
+    with pytest.raises(IrregularityError, match="NaN"):
+        s.r(float("nan"), "left")
