@@ -415,6 +415,15 @@ class WheelFlat(_Base):
         """Impact repetition frequency V / (2 pi R) (Hz)."""
         return speed_m_per_s / self.circumference_m
 
+    @classmethod
+    def with_first_impact_at(cls, first_impact_m: float, length_m: float, wheel_radius_m: float = 0.46,
+                             **kw) -> "WheelFlat":
+        """The flat whose centre first reaches the contact at travelled distance first_impact_m
+        (initial_angle_rad = pi - first_impact_m / R)."""
+        R = _num("wheel_radius_m", wheel_radius_m, lo=0.0)
+        x0 = _num("first_impact_m", first_impact_m)
+        return cls(length_m=length_m, wheel_radius_m=R, initial_angle_rad=math.pi - x0 / R, **kw)
+
     def first_impact_position_m(self) -> float:
         """Smallest x >= 0 at which the flat's centre is at the contact point (m)."""
         return self.wheel_radius_m * float(np.mod(math.pi - self.initial_angle_rad, 2.0 * math.pi))

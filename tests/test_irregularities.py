@@ -176,6 +176,9 @@ def test_flat_repeats_every_revolution_and_initial_angle():
     assert np.allclose(w.r(xs), w.r(xs + 3 * C), atol=1e-15)
     assert w.r(x0 + C / 2) == 0.0
     assert w.revolution_frequency_hz(50 / 3.6) == pytest.approx(50 / 3.6 / C)
+    w2 = WheelFlat.with_first_impact_at(2.0, 0.05, wheel_radius_m=R, shape="rounded")
+    assert w2.first_impact_position_m() == pytest.approx(2.0, rel=1e-12)
+    assert w2.r(2.0) == pytest.approx(-w2.envelope_depth_m, rel=1e-9)
 
 
 def test_flat_validation():
