@@ -69,6 +69,10 @@ def semi_axis_ratio(curvature_ratio: float) -> float:
         raise ContactParameterError(f"curvature ratio = {curvature_ratio!r} must be in [1, inf)")
     if r - 1.0 < 1e-10:
         return 1.0
+    if r - 1.0 < 1e-5:
+        # near-circular: the ratio formula loses digits to cancellation (K - E ~ pi m / 4); use its
+        # expansion r - 1 = (3/2)(1 - g) + O((1 - g)^2), error O(1e-10) in g
+        return 1.0 - (2.0 / 3.0) * (r - 1.0)
     # the ratio tends to 1 as g -> 1 and to infinity as g -> 0; it is monotone in between
     lo = 1e-6
     if _curvature_ratio(lo) < r:

@@ -44,6 +44,12 @@ def test_nearly_circular_is_continuous():
     c0 = HertzContact.from_radii(0.30, 0.30).hertz_constant_n_per_m1_5
     c1 = HertzContact.from_radii(0.30, 0.30 * (1 + 1e-4)).hertz_constant_n_per_m1_5
     assert c1 == pytest.approx(c0, rel=1e-4)
+    # the semi-axis ratio is continuous across the near-circular series branch (curvature
+    # ratio - 1 = 1e-5) and follows 1 - g = (2/3)(r - 1) there: tolerance 1e-9
+    from app.contact import semi_axis_ratio
+    g_lo, g_hi = semi_axis_ratio(1 + 0.999e-5), semi_axis_ratio(1 + 1.001e-5)
+    assert g_lo > g_hi and abs(g_lo - g_hi) < 2e-8
+    assert 1 - semi_axis_ratio(1 + 1e-7) == pytest.approx(2e-7 / 3, abs=1e-9)
 
 
 def test_reference_table_project_contact():
