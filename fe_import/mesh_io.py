@@ -1,0 +1,139 @@
+"""Solid-mesh import and export through meshio (Abaqus .inp, Gmsh .msh, VTK .vtu, ...).
+
+``export_solid_mesh`` revolves a meridian mesh (fe_import.solid3d.revolve_meridian: hex20 +
+wedge15, discretely axisymmetric) and writes it in the format given by the file extension, with
+the material index of every cell (cell data ``material``; Gmsh physical tag = index + 1; Abaqus
+ELSETs ``MAT<i>_<name>``).
+
+``import_solid_mesh`` reads a solid mesh and returns its scikit-fem discretisation
+(fe_import.solid3d.SolidFE): hex20/wedge15 -> serendipity hexahedra (wedges collapsed),
+tet10 -> ElementTetP2 on MeshTet2, hex8 -> ElementHex1, tet4 -> ElementTetP1. It checks that the
+mesh is a solid with valid elements and warns (solid3d.AxisymmetryWarning) when it is not
+axisymmetric about y.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from .meridian import STEEL, MeridianMesh
+from .solid3d import (SOLID_CELL_TYPES, SolidFE, SolidMeshError, check_axisymmetry,
+                      revolve_meridian, solid_fe_from_meshio)
+
+DEFAULT_EXPORT_SECTORS = 24
+
+
+class MeshImportError(SolidMeshError):
+    """A mesh file that cannot be read or used as a solid."""
+
+
+@dataclass
+class ImportedSolid:
+    """An imported solid: the meshio mesh, its scikit-fem form and the measured asymmetry."""
+
+    path: Path
+    mesh: meshio.Mesh
+    fe: SolidFE
+    asymmetry: float
+
+
+def export_solid_mesh(meridian: MeridianMesh, path, n_sectors: int = DEFAULT_EXPORT_SECTORS,
+                      file_format: str | None = None) -> meshio.Mesh:
+    """Revolve ``meridian`` into ``n_sectors`` sectors and write it to ``path``.
+
+    The format follows the extension (meshio), unless ``file_format`` (a meshio format name such
+    as "abaqus", "gmsh", "vtu") is given. Returns the written meshio mesh.
+    """
+    mesh = revolve_meridian(meridian, n_sectors)
+    path = Path(path)
+    mat = mesh.cell_data["material"]
+    fmt = file_format or _format_from_path(path)
+    if fmt.startswith("gmsh"):
+        # Gmsh carries the material as the physical tag (index + 1); meshio's extra element
+        # data does not survive a gmsh22 round trip with several cell types
+        out = meshio.Mesh(mesh.points, mesh.cells,
+                          cell_data={"gmsh:physical": [m + 1 for m in mat],
+                                     "gmsh:geometrical": [m + 1 for m in mat]})
+    else:
+        out = mesh
+    try:
+        meshio.write(path, out, file_format=fmt)
+    except Exception as exc:  # meshio raises assorted types for unknown formats
+        raise ValueError(f"cannot write solid mesh to {path} (format {fmt!r}): {exc}") from exc
+    return mesh
+
+
+def _format_from_path(path: Path) -> str:
+    """meshio format name; .msh means Gmsh here (meshio would also consider ANSYS), written as
+    the legacy 2.2 format, which holds several cell types without Gmsh entity information."""
+    if path.suffix.lower() == ".msh":
+        return "gmsh22"
+    try:
+        return meshio._helpers._filetypes_from_path(path)[0]
+    except Exception as exc:
+        raise ValueError(f"cannot tell the mesh format of {path} from its extension "
+                         f"{path.suffix!r}: {exc}") from exc
+
+
+def _read(path: Path) -> meshio.Mesh:
+    if not path.is_file():
+        raise MeshImportError(f"mesh file {path} does not exist")
+    try:
+        fmt = "gmsh" if path.suffix.lower() == ".msh" else None
+        return meshio.read(path, file_format=fmt)
+    except Exception as exc:  # meshio raises ReadError, ValueError, KeyError, ... on bad files
+        raise MeshImportError(f"cannot read mesh file {path}: {type(exc).__name__}: {exc}") from exc
+
+
+def _material_index(mesh: meshio.Mesh, material_key: str | None):
+    """Per-block material index: explicit key, 'material', gmsh:physical, or ELSETs MAT<i>_..."""
+    for key in ([material_key] if material_key else []) + ["material", "gmsh:physical"]:
+        if key in mesh.cell_data:
+            data = [np.asarray(d, dtype=int).ravel() for d in mesh.cell_data[key]]
+            if key == "gmsh:physical":
+                solid = [d for d, c in zip(data, mesh.cells) if c.type in SOLID_CELL_TYPES]
+                tags = np.unique(np.concatenate(solid)) if solid else np.array([], int)
+                lookup = {t: i for i, t in enumerate(tags)}
+                data = [np.array([lookup.get(t, 0) for t in d], dtype=int) for d in data]
+            return data
+        if material_key and key == material_key:
+            raise MeshImportError(f"material_key = {material_key!r} not in the mesh cell data "
+                                  f"(have {sorted(mesh.cell_data)})")
+    data = [np.zeros(len(c.data), dtype=int) for c in mesh.cells]
+    for name, blocks in (mesh.cell_sets or {}).items():
+        m = re.match(r"MAT(\d+)", name, re.I)
+        if m:
+            for b, ids in enumerate(blocks):
+                if ids is not None and len(ids):
+                    data[b][np.asarray(ids, dtype=int)] = int(m.group(1))
+    return data
+
+
+def import_solid_mesh(path, materials=(STEEL,), material_key: str | None = None,
+                      axis: str = "y", axisymmetry_tol: float = 1e-6,
+                      check_axisymmetric: bool = True) -> ImportedSolid:
+    """Read a solid mesh file and build its scikit-fem discretisation.
+
+    materials: Material per material index (see ``export_solid_mesh`` for how indices are
+    stored). Raises MeshImportError naming the file for an unreadable file, a mesh without 3-D
+    solid cells, or degenerate/inverted elements; warns AxisymmetryWarning if the node set is not
+    invariant under the apparent sector rotation about ``axis`` (relative tolerance
+    ``axisymmetry_tol`` of the mesh size).
+    """
+    path = Path(path)
+    mesh = _read(path)
+    mat = _material_index(mesh, material_key)
+    solid_mesh = meshio.Mesh(mesh.points, mesh.cells, cell_data={"material": mat})
+    try:
+        fe = solid_fe_from_meshio(solid_mesh, materials, source=str(path))
+    except MeshImportError:
+        raise
+    except SolidMeshError as exc:
+        raise MeshImportError(str(exc)) from exc
+    asym = check_axisymmetry(fe.points_m, axis=axis, tol=axisymmetry_tol,
+                             warn=check_axisymmetric)
+    return ImportedSolid(path, solid_mesh, fe, asym)
