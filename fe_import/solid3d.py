@@ -267,6 +267,9 @@ def solid_fe_from_meshio(mesh: meshio.Mesh, materials, material_key: str = "mate
                          source: str = "mesh", intorder: int | None = None) -> SolidFE:
     """Build the scikit-fem discretisation of a meshio solid mesh.
 
+    intorder: quadrature order (default: 4 = 3x3x3 Gauss for hex20 as CalculiX's full
+    integration, 6 when the mesh holds wedges (collapsed hexahedra), 4 for tet10).
+
     Element families must not be mixed across kinds (hex20 + wedge15 is fine). Material index
     per cell from ``cell_data[material_key]`` (default 0 everywhere if absent).
     """
@@ -297,8 +300,13 @@ def solid_fe_from_meshio(mesh: meshio.Mesh, materials, material_key: str = "mate
         conns, mats = gather({"hexahedron20", "wedge15"})
         hex20 = [d if ty == "hexahedron20" else d[:, WEDGE15_TO_HEX20] for ty, d in conns]
         collapsed = [np.full(len(d), ty == "wedge15") for ty, d in conns]
-        return _hex20_fe(mesh.points, np.vstack(hex20), np.concatenate(collapsed),
-                         np.concatenate(mats), materials, source, intorder or 4)
+        collapsed = np.concatenate(collapsed)
+        # 3x3x3 Gauss (intorder 4) as CalculiX C3D20; collapsed hexahedra (singular Jacobian on
+        # the axis) need 4x4x4 (intorder 6): with 3 points the skew defect of V converges only
+        # as dtheta^2 instead of dtheta^4 (measured, tests/test_solid3d_operators.py)
+        default_order = 6 if collapsed.any() else 4
+        return _hex20_fe(mesh.points, np.vstack(hex20), collapsed,
+                         np.concatenate(mats), materials, source, intorder or default_order)
     if len(present) > 1:
         raise SolidMeshError(f"{source}: mixed element families {sorted(present)} not supported")
     kind = present.pop()
