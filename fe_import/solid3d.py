@@ -341,7 +341,9 @@ def _selection_matrix(basis, vertex_point, edge_point, n_points):
 
 
 def _check_jacobian(basis, sign, source):
-    detj = sign * basis.mapping.detDF(basis.X)
+    """sign: orientation factor of the reference map, or None (orientation checked elsewhere)."""
+    detj = basis.mapping.detDF(basis.X)
+    detj = np.abs(detj) if sign is None else sign * detj
     vol = np.abs(detj).mean(axis=1)
     scale = np.median(vol)
     bad = np.flatnonzero(detj.min(axis=1) <= 1e-10 * scale)
@@ -384,7 +386,7 @@ def _hex20_fe(points, hex20, collapsed, mat, materials, source, intorder) -> Sol
     for j in range(27):
         doflocs[:, dofs2.element_dofs[j]] = locs[:, :, j].T
     mesh2 = MeshHex2(doflocs, mesh1.t, validate=False)
-    basis = Basis(mesh2, ElementVector(ElementHexS2()), intorder=intorder)
+    basis = _basis(mesh2, ElementVector(ElementHexS2()), intorder, source)
     # edge -> point: skfem local edge (a, b) in skfem vertex numbering -> VTK edge -> hex20 node
     vtk_edge = {frozenset(e): m for m, e in enumerate(HEX20_EDGES)}
     edge_point = np.full(mesh2.edges.shape[1], -1)
@@ -402,22 +404,53 @@ def _hex20_fe(points, hex20, collapsed, mat, materials, source, intorder) -> Sol
     return SolidFE(pts, basis, T, mat, materials, "hex20", used)
 
 
+def _tet_orientation(pts, conn, source):
+    """Inverted/degenerate check on the source orientation (scikit-fem sorts simplex vertices)."""
+    p = pts[conn[:, :4]]
+    vol = np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0])
+    scale = np.median(np.abs(vol))
+    bad = np.flatnonzero(vol <= 1e-10 * scale)
+    if bad.size:
+        kind = "inverted" if vol[bad[0]] < 0 else "degenerate"
+        raise SolidMeshError(f"{source}: {bad.size} {kind} tetrahedra, first element {bad[0]}")
+
+
 def _tet10_fe(points, tet10, mat, materials, source, intorder) -> SolidFE:
     pts, conn, used = _compress(points, tet10)
+    _tet_orientation(pts, conn, source)
     corner_pts = np.unique(conn[:, :4])
     vmap = np.full(pts.shape[0], -1)
     vmap[corner_pts] = np.arange(len(corner_pts))
     mesh1 = MeshTet1(pts[corner_pts].T, vmap[conn[:, :4]].T, validate=False)
-    tet_edge = {frozenset(e): m for m, e in enumerate(TET10_EDGES)}
-    edge_point = np.full(mesh1.edges.shape[1], -1)
-    for j, (a, b) in enumerate(mesh1.elem.refdom.edges):
-        edge_point[mesh1.t2e[j]] = conn[:, 4 + tet_edge[frozenset((a, b))]]
+    # mid-side node of each corner pair (scikit-fem may reorder the vertices of a simplex)
+    npt = pts.shape[0]
+    keys, vals = [], []
+    for m, (a, b) in enumerate(TET10_EDGES):
+        lo = np.minimum(conn[:, a], conn[:, b])
+        hi = np.maximum(conn[:, a], conn[:, b])
+        keys.append(lo * npt + hi)
+        vals.append(conn[:, 4 + m])
+    keys, first = np.unique(np.concatenate(keys), return_index=True)
+    vals = np.concatenate(vals)[first]
+    ea, eb = corner_pts[mesh1.edges[0]], corner_pts[mesh1.edges[1]]
+    q = np.minimum(ea, eb) * npt + np.maximum(ea, eb)
+    pos = np.searchsorted(keys, q)
+    if np.any(pos >= len(keys)) or np.any(keys[np.minimum(pos, len(keys) - 1)] != q):
+        raise SolidMeshError(f"{source}: tet10 edge without a mid-side node")
+    edge_point = vals[pos]
     doflocs = np.hstack([pts[corner_pts].T, pts[edge_point].T])
     mesh2 = MeshTet2(doflocs, mesh1.t, validate=False)
-    basis = Basis(mesh2, ElementVector(ElementTetP2()), intorder=intorder)
+    basis = _basis(mesh2, ElementVector(ElementTetP2()), intorder, source)
     T = _selection_matrix(basis, corner_pts, edge_point, pts.shape[0])
-    _check_jacobian(basis, 1.0, source)
+    _check_jacobian(basis, None, source)
     return SolidFE(pts, basis, T, mat, materials, "tet10", used)
+
+
+def _basis(mesh, elem, intorder, source):
+    try:
+        return Basis(mesh, elem, intorder=intorder)
+    except Exception as exc:  # scikit-fem raises a bare Exception on a zero Jacobian
+        raise SolidMeshError(f"{source}: degenerate element(s): {exc}") from exc
 
 
 def _linear_fe(points, conn0, mat, materials, source, kind, intorder) -> SolidFE:
@@ -425,12 +458,13 @@ def _linear_fe(points, conn0, mat, materials, source, kind, intorder) -> SolidFE
     if kind == "hex8":
         mesh = MeshHex1(pts.T, conn[:, _VTK_OF_SKFEM_HEX].T, validate=False)
         A, _ = _ref_affine(ElementHex1().doflocs, HEX20_CORNERS[_VTK_OF_SKFEM_HEX])
-        basis = Basis(mesh, ElementVector(ElementHex1()), intorder=intorder)
+        basis = _basis(mesh, ElementVector(ElementHex1()), intorder, source)
         sign = np.sign(np.linalg.det(A))
     else:
+        _tet_orientation(pts, conn, source)
         mesh = MeshTet1(pts.T, conn.T, validate=False)
-        basis = Basis(mesh, ElementVector(ElementTetP1()), intorder=intorder)
-        sign = 1.0
+        basis = _basis(mesh, ElementVector(ElementTetP1()), intorder, source)
+        sign = None
     T = _selection_matrix(basis, np.arange(pts.shape[0]), None, pts.shape[0])
     _check_jacobian(basis, sign, source)
     return SolidFE(pts, basis, T, mat, materials, kind, used)
