@@ -95,3 +95,30 @@ def test_skfem_and_calculix_converge_together_with_axis_wedges():
     # 0.5 %: the coarsest shaft has one element across its radius
     assert diffs[0].max() < 5e-3, diffs[0]
     assert diffs[1].max() < 0.5 * diffs[0].max(), diffs
+
+
+@pytest.mark.slow
+def test_default_wheelset_exported_mesh_runs_in_calculix(tmp_path):
+    """The default wheelset (coarse meridian 0.03 m, 12 sectors, 113k dofs) exported through
+    export_solid_mesh as Abaqus .inp and solved by CalculiX free-free (~2.2 min, 1.1 GB here).
+
+    Checks against facts not from this code: 6 rigid modes; degenerate n >= 1 pairs equal to the
+    7 printed digits (discrete axisymmetry); the first flexible mode below 200 Hz.
+    The 30-mode 1 % comparison against the harmonic (Fourier) model belongs here once the
+    wheelset-harmonic branch exposes its modal API (not available when this was written)."""
+    _ccx()
+    from fe_import import mesh_io
+    from fe_import.geometry import WheelsetGeometry
+    from fe_import.meridian import build_meridian_mesh
+
+    mer = build_meridian_mesh(WheelsetGeometry(), 0.03)
+    path = tmp_path / "wheelset.inp"
+    mesh = mesh_io.export_solid_mesh(mer, path, n_sectors=12)
+    t0 = time.perf_counter()
+    res = cx.run_frequency_analysis(mesh, mer.materials, 16, timeout_s=600)
+    assert time.perf_counter() - t0 < 600
+    f = res.frequencies_hz
+    assert np.all(f[:6] < 1.0)
+    assert 20.0 < f[6] < 200.0
+    # the lowest flexible mode of a free wheelset is a bending pair (n = 1): degenerate
+    assert f[7] == pytest.approx(f[6], rel=1e-6)
