@@ -34,15 +34,73 @@ class Excitation:
     corrugation_depth_pp_m: float | None
     seed: int | None
     description: str
+    tuned: bool = False
 
     def __call__(self, x_m):
         """(r_left, r_right) at contact position x (m)."""
         return np.array([self.irregularity.r(x_m, "left"), self.irregularity.r(x_m, "right")])
 
 
+TUNING_TARGETS = ("pinned_pinned", "first_forward_bending", "second_forward_bending",
+                  "first_backward_bending", "second_backward_bending")
+
+
+def bending_frequencies_hz(wheelset_model, omega_rad_per_s: float):
+    """Fixed-frame (Eulerian) frequencies of the wheelset's n = 1 bending pairs at spin Omega:
+    list of (backward, forward) in ascending order of the free-free pair frequency. Each pair
+    splits into two branches under the gyroscopic and convective terms; the eigenvalue of the
+    n = 1 subsystem with most weight on the pair belongs to it, the higher one whirls forward."""
+    from app.simulation import eulerian_frequencies_hz
+
+    m = wheelset_model
+    nd = np.asarray(m.nodal_diameters)
+    types = list(m.mode_types)
+    group = np.flatnonzero(nd == 1)
+    sub = m.subset(group)
+    f, vec = eulerian_frequencies_hz(sub, omega_rad_per_s)
+    weights = np.abs(vec) ** 2
+    pairs = []
+    done = set()
+    for a, i in enumerate(group):
+        if types[i] != "bending" or i in done:
+            continue
+        partners = [b for b, j in enumerate(group) if j != i and types[j] == "bending" and j not in done
+                    and abs(m.frequencies_hz[j] - m.frequencies_hz[i]) <= 1e-6 * max(m.frequencies_hz[i], 1.0)]
+        if not partners:
+            continue
+        b = partners[0]
+        done.update({i, group[b]})
+        w = weights[a] + weights[b]
+        top = np.argsort(-w)[:2]
+        pairs.append(tuple(sorted(float(f[k]) for k in top)))
+    return pairs
+
+
+def tuning_frequency_hz(target: str, wheelset_model, track_parameters, omega_rad_per_s: float) -> float:
+    """The frequency (Hz) a tuned corrugation should excite: the track's vertical pinned-pinned
+    frequency, or a forward/backward branch of the first/second bending pair at this speed."""
+    if target == "pinned_pinned":
+        from app.track_analysis import pinned_pinned_frequency_hz
+
+        return pinned_pinned_frequency_hz(track_parameters, "vertical")
+    order = {"first": 0, "second": 1}[target.split("_")[0]]
+    branch = 1 if "_forward_" in target else 0
+    pairs = bending_frequencies_hz(wheelset_model, omega_rad_per_s)
+    if len(pairs) <= order:
+        raise ValueError(f"excitation.tuned_to = {target!r}: the wheelset model has only {len(pairs)} bending pair(s)")
+    return pairs[order][branch]
+
+
 def _component(table: dict, wheel_radius_m: float):
     d = dict(table)
     d.pop("extra", None)
+    tuned = d.pop("tuned_to", None)
+    if tuned is not None:
+        if tuned not in TUNING_TARGETS:
+            raise ValueError(f"tuned_to = {tuned!r}: must be one of {list(TUNING_TARGETS)}")
+        if "wavelength_m" in d:
+            raise ValueError("give either wavelength_m or tuned_to, not both")
+        d["wavelength_m"] = 0.1  # placeholder for checking the other keys; set from the models at run time
     typ = d.get("type")
     if typ == "wheelflat":
         if "flat_length_m" in d:
@@ -79,10 +137,12 @@ def build_irregularity(case) -> Excitation:
     irr = IrregularitySum(tuple(comps), fade)
     # contact-patch check at the static wheel load (half the axle load)
     patch = contact.ellipse(0.5 * float(case.data["vehicle"]["axle_load_n"])).length_m
-    try:
-        check_contact_patch(irr, patch)
-    except ValueError as exc:
-        raise CaseError(f"[excitation]: {exc}") from exc
+    if not tuned:
+        try:
+            check_contact_patch(irr, patch)
+        except ValueError as exc:
+            raise CaseError(f"[excitation]: {exc}") from exc
+    tuned = any("tuned_to" in t for t in tables)
     freq = depth = seed = None
     first = comps[0] if comps else None
     if isinstance(first, HarmonicCorrugation):
@@ -93,5 +153,7 @@ def build_irregularity(case) -> Excitation:
     elif isinstance(first, RandomRoughness):
         seed = int(first.seed)
     desc = typ if first is None else f"{typ}: {first!r}"[:300]
+    if tuned:
+        desc = "unresolved tuned_to (Simulation resolves it from the models): " + desc
     return Excitation(irregularity=irr, type=typ, excitation_frequency_hz=freq, corrugation_depth_pp_m=depth,
-                      seed=seed, description=desc)
+                      seed=seed, description=desc, tuned=tuned)

@@ -35,6 +35,7 @@ Signs: z up; displacements positive up; delta > 0 is compression.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Callable, Sequence
 
 import numpy as np
@@ -177,9 +178,41 @@ class CyclicTrackForm:
         W = np.asarray(self.track.rail_displacement_rows(x_m))
         return W if self.T is None else np.asarray(W @ self.T)
 
-    def load_point_flexibility(self, x_m):
+    @cached_property
+    def _row_evaluator(self):
+        ev = getattr(self.track, "row_evaluator", None)
+        if ev is None:
+            return lambda x: self.rail_displacement_rows(np.atleast_1d(x))[0]
+        return ev("vertical", True, cyclic_basis=self.T is not None)
+
+    def rail_row(self, x_m: float) -> np.ndarray:
+        """The rail vertical displacement row at one position x (m), block coordinates: the
+        per-step evaluation of the moving contact (fast path of the track model)."""
+        return np.asarray(self._row_evaluator(float(x_m)))
+
+    @cached_property
+    def _flexibility_table(self):
+        """Periodic cubic spline of the truncated-mode own-load flexibility c(x) (m/N): period
+        one sleeper bay for uniform supports, the cyclic length otherwise. 121 points per bay
+        reproduce the direct evaluation to < 1e-4 relative (tests/test_system.py)."""
+        from scipy.interpolate import CubicSpline
+
         f = getattr(self.track, "load_point_flexibility", None)
-        return np.zeros(np.size(x_m)) if f is None else f(x_m)
+        p = self.params
+        period = p.sleeper_spacing_m if p.uniform_supports else p.cyclic_length_m
+        n = 121 if p.uniform_supports else 121 * p.n_sleepers
+        x = np.linspace(0.0, period, n)
+        if f is None:
+            c = np.zeros(n)
+        else:
+            c = np.asarray(f(x[:-1]), float)
+            c = np.append(c, c[0])
+        return period, CubicSpline(x, c, bc_type="periodic")
+
+    def load_point_flexibility(self, x_m):
+        """Own-load quasi-static flexibility of the truncated rail modes at x (m/N), tabulated."""
+        period, spline = self._flexibility_table
+        return spline(np.mod(np.asarray(x_m, float), period))
 
     def to_track_coordinates(self, q_cyc):
         """Original track coordinates q = T q_cyc."""
@@ -369,7 +402,7 @@ def build_coupled_system(
         out = np.zeros(2)
         if residual_flexibility:
             for k in range(2):
-                out[k] = float(tracks[wheel_track[k]].load_point_flexibility(np.atleast_1d(x))[0]) / track_scale
+                out[k] = float(tracks[wheel_track[k]].load_point_flexibility(x)) / track_scale
         return out
 
     cache = {"t": None, "r": None, "c": None}
@@ -433,7 +466,7 @@ def build_coupled_system(
         node, idx = track_groups[j][g]
         Xs = np.zeros((1, nc))
         Xs[0, 2 + i] = 1.0
-        row = np.asarray(tracks[j].rail_displacement_rows(np.atleast_1d(x0_m % L)))[0]
+        row = tracks[j].rail_row(x0_m % L)
         obj = mbs.AddObject(ObjectConnectorCoordinateVector(
             markerNumbers=[mbs.AddMarker(MarkerNodeCoordinates(nodeNumber=node)), m_contact],
             scalingMarker0=row[idx][None, :], scalingMarker1=Xs))
@@ -461,11 +494,20 @@ def build_coupled_system(
 
     def update_rows(t):
         x = (x0_m + speed_m_per_s * t) % L
-        rows = [np.asarray(tr.rail_displacement_rows(np.atleast_1d(x)))[0] for tr in tracks]
+        rows = [tr.rail_row(x) for tr in tracks]
         for obj, j, idx in rail_constraints:
             mbs.SetObjectParameter(obj, "scalingMarker0", rows[j][idx][None, :])
 
     system.state["update_rows"] = update_rows
+
+    def series_flexibility(x_m):
+        """(n, 2) series flexibility of each contact at positions x (m/N)."""
+        x = np.mod(np.atleast_1d(np.asarray(x_m, float)), L)
+        if not residual_flexibility:
+            return np.zeros((x.size, 2))
+        return np.column_stack([tracks[wheel_track[k]].load_point_flexibility(x) / track_scale for k in range(2)])
+
+    system.state["series_flexibility"] = series_flexibility
     system.state["frozen"] = frozen
     mbs.Assemble()
     return system

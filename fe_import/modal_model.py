@@ -100,3 +100,34 @@ class WheelsetModalModel:
     def omega_squared(self) -> np.ndarray:
         """Lambda = diag((2 pi f_i)^2) (1/s^2)."""
         return (2.0 * np.pi * np.asarray(self.frequencies_hz)) ** 2
+
+    def subset(self, indices) -> "WheelsetModalModel":
+        """The model restricted to the modes ``indices`` (e.g. range(n_rigid) for the rigid
+        wheelset); every matrix, row and stress mode is sliced consistently."""
+        idx = np.asarray(indices, int)
+        ix = np.ix_(idx, idx)
+        sections = tuple(
+            StressSection(s.name, s.y_m, s.radius_m, s.angles_rad, s.points_m, np.asarray(s.stress_modes_pa)[:, idx])
+            for s in self.sections)
+        return WheelsetModalModel(
+            frequencies_hz=np.asarray(self.frequencies_hz)[idx],
+            nodal_diameters=np.asarray(self.nodal_diameters)[idx],
+            mode_types=tuple(self.mode_types[i] for i in idx),
+            n_rigid=int(np.count_nonzero(idx < self.n_rigid)),
+            mass_kg=self.mass_kg,
+            inertia_kg_m2=self.inertia_kg_m2,
+            gyroscopic_per_omega=np.asarray(self.gyroscopic_per_omega)[ix],
+            convective_stiffness_per_omega2=np.asarray(self.convective_stiffness_per_omega2)[ix],
+            geometric_stiffness_per_omega2=np.asarray(self.geometric_stiffness_per_omega2)[ix],
+            centrifugal_force_per_omega2=np.asarray(self.centrifugal_force_per_omega2)[idx],
+            damping_ratio=np.asarray(self.damping_ratio)[idx],
+            point_modes={k: np.asarray(v)[:, idx] for k, v in self.point_modes.items()},
+            points_m=dict(self.points_m),
+            sections=sections,
+            static_correction=0 if idx.size <= self.n_rigid else self.static_correction,
+            metadata=dict(self.metadata, subset_of=self.n_modes),
+        )
+
+    def rigid(self) -> "WheelsetModalModel":
+        """The rigid wheelset: the same equations keeping only the rigid modes."""
+        return self.subset(range(self.n_rigid))

@@ -1,0 +1,237 @@
+"""The simulation object: a case bound to its models and to Exudyn's solver.
+
+    sim = Simulation(load_case("cases/harmonic_60mm.toml"))
+    result = sim.run()            # -> app.results.RunResult
+    result.save("out/result.h5")
+
+Data flow (one way): case -> parameters -> (cached) wheelset modal model + track model ->
+Exudyn system (app.system) -> static solve -> dynamic solve -> recorded coordinates ->
+forces, displacements, section stresses -> RunResult.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from app.case import Case
+from app.excitation import build_irregularity
+from app.system import (
+    CyclicTrackForm,
+    build_coupled_system,
+    hertz_series_force,
+    solve_dynamic,
+    solve_static,
+)
+
+
+def eulerian_frequencies_hz(model, omega_rad_per_s: float, n_max: int | None = None):
+    """Damped natural frequencies (Hz) of the free Eulerian wheelset at spin Omega: the
+    eigenvalues s of  s^2 q + s (D + Omega G) q + (Lambda + Omega^2 (A - C + K_g)) q = 0,
+    returned as (frequencies (Hz, >= 0, sorted), the modal-space eigenvectors)."""
+    n = model.n_modes
+    om = 2 * np.pi * np.asarray(model.frequencies_hz, float)
+    om[: model.n_rigid] = 0.0
+    K = np.diag(om ** 2) + omega_rad_per_s ** 2 * (np.asarray(model.convective_stiffness_per_omega2)
+                                                   + np.asarray(model.geometric_stiffness_per_omega2))
+    D = np.diag(2 * np.asarray(model.damping_ratio) * om) + omega_rad_per_s * np.asarray(model.gyroscopic_per_omega)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -D]])
+    s, vec = np.linalg.eig(A)
+    keep = s.imag >= -1e-9
+    f = np.abs(s[keep].imag) / (2 * np.pi)
+    order = np.argsort(f)
+    f = f[order]
+    if n_max is not None:
+        f = f[:n_max]
+    return f, vec[:n, keep][:, order]
+
+
+def resolve_tuning(case, wheelset_model, wheel_radius_m: float):
+    """Replace ``excitation.tuned_to`` by the wavelength V / f of the target frequency at the case
+    speed (Campbell data of the wheelset, or the track's pinned-pinned frequency); the returned
+    case records both (``excitation.tuned_frequency_hz``) and is validated again."""
+    from app.case import case_from_dict
+    from app.excitation import tuning_frequency_hz
+
+    data = json.loads(case.to_json())
+    ex = data["excitation"]
+    target = ex.pop("tuned_to")
+    omega = case.speed_m_per_s / wheel_radius_m
+    f = tuning_frequency_hz(target, wheelset_model, case.track_parameters(), omega)
+    ex["wavelength_m"] = case.speed_m_per_s / f
+    data["description"] = (data.get("description", "") + f" [tuned to {target}: {f:.1f} Hz, "
+                           f"wavelength {ex['wavelength_m'] * 1e3:.2f} mm]").strip()
+    return case_from_dict(data)
+
+
+@dataclass
+class Simulation:
+    """A case bound to its models (built lazily, the wheelset from the fe_import cache)."""
+
+    case: Case
+    wheelset_model: object = None  # WheelsetModalModel; built from the case when None
+    track_models: list = None  # one (symmetric) or two track models; built when None
+    progress: bool = False
+    timings: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ models
+    @cached_property
+    def wheelset(self):
+        t0 = time.perf_counter()
+        model = self.wheelset_model
+        if model is None:
+            from fe_import.analysis import build_modal_model
+
+            w = self.case.data["wheelset"]
+            kw = {"n_modes": int(w["n_modes"]), "damping_ratio": float(w["damping_ratio"]),
+                  "progress": self.progress}
+            if "element_size_m" in w:
+                kw["element_size_m"] = float(w["element_size_m"])
+            model = build_modal_model(self.case.wheelset_geometry(), **kw)
+        if self.case.wheelset_model == "rigid":
+            model = model.rigid()
+        self.timings["wheelset_s"] = time.perf_counter() - t0
+        return model
+
+    @cached_property
+    def tracks(self):
+        t0 = time.perf_counter()
+        tracks = self.track_models
+        if tracks is None:
+            from app.track import build_track
+
+            p = self.case.track_parameters()
+            tracks = [build_track(p)] if self.case.symmetric else [build_track(p), build_track(p)]
+        forms = [t if isinstance(t, CyclicTrackForm) else CyclicTrackForm(t) for t in tracks]
+        self.timings["track_s"] = time.perf_counter() - t0
+        return forms
+
+    @cached_property
+    def excitation(self):
+        exc = build_irregularity(self.case)
+        if exc.tuned:
+            self.case = resolve_tuning(self.case, self.wheelset, self.contact.wheel_rolling_radius_m)
+            exc = build_irregularity(self.case)
+        return exc
+
+    @cached_property
+    def contact(self):
+        return self.case.contact()
+
+    # ------------------------------------------------------------------ system
+    def build(self):
+        t0 = time.perf_counter()
+        excitation = self.excitation  # resolves a tuned wavelength first (may update self.case)
+        c = self.case
+        system = build_coupled_system(
+            self.wheelset, self.tracks, self.contact.hertz_constant_n_per_m1_5, excitation,
+            speed_m_per_s=c.speed_m_per_s, axle_load_n=float(c.data["vehicle"]["axle_load_n"]),
+            suspension=c.suspension(), integrator=c.integrator(), symmetric=c.symmetric,
+            x0_m=float(c.run["x0_m"]), wheel_radius_m=self.contact.wheel_rolling_radius_m,
+            gravity_m_per_s2=float(c.data["vehicle"]["gravity_m_per_s2"]))
+        self.timings["build_s"] = time.perf_counter() - t0
+        return system
+
+    def run(self, progress=None):
+        """Static equilibrium, dynamic run over run-in + length, post-processing -> RunResult."""
+        from app.results import RunResult, code_version
+
+        wall0 = time.perf_counter()
+        c = self.case
+        system = self.build()
+        t0 = time.perf_counter()
+        q_static = solve_static(system)
+        qw_static = np.asarray(system.mbs.GetNodeOutput(system.wheel_node, _coordinates()))
+        self.timings["static_s"] = time.perf_counter() - t0
+        V = c.speed_m_per_s
+        distance = float(c.run["run_in_m"]) + float(c.run["length_m"])
+        if V <= 0:
+            raise ValueError("speed_kmh = 0: a dynamic run needs a positive speed (the static state is in "
+                             "Simulation.static())")
+        end_time = distance / V
+        hist = solve_dynamic(system, end_time, c.integrator(), progress=progress)
+        self.timings["dynamic_s"] = hist.wall_time_s
+        t1 = time.perf_counter()
+        result = self._post_process(system, hist, q_static, qw_static)
+        self.timings["post_s"] = time.perf_counter() - t1
+        result.wall_time_s = time.perf_counter() - wall0
+        result.metadata["timings_s"] = dict(self.timings)
+        result.metadata["code_version"] = code_version()
+        return result
+
+    # ------------------------------------------------------------------ post-processing
+    def _post_process(self, system, hist, q_static, qw_static):
+        from app.results import RunResult
+
+        c = self.case
+        model = self.wheelset
+        t = hist.time_s
+        x = system.x0_m + system.speed_m_per_s * t
+        qw = hist.wheel_coordinates
+        cc = hist.contact_coordinates
+        e = cc[:, :2]
+        r = np.column_stack([self.excitation.irregularity.r(x, "left"), self.excitation.irregularity.r(x, "right")])
+        CH = self.contact.hertz_constant_n_per_m1_5
+        cres = system.state["series_flexibility"](x)
+        F = np.array([[hertz_series_force(CH, r[i, k] - e[i, k], cres[i, k]) for k in range(2)]
+                      for i in range(t.size)])
+        Xw = np.vstack([np.asarray(model.point_modes[f"contact_{s}"])[2] for s in ("left", "right")])
+        w_wheel = qw @ Xw.T
+        w_rail = w_wheel - e  # e = wheel - rail displacement under the contact
+        section = model.sections[0] if model.sections else None
+        stress = sigma_static = angles = None
+        if section is not None:
+            S = np.asarray(section.stress_modes_pa)
+            stress = qw @ S.T
+            sigma_static = S @ qw_static
+            angles = np.asarray(section.angles_rad)
+        exc = self.excitation
+        omega = system.state["omega_rad_per_s"]
+        f_eu, _ = eulerian_frequencies_hz(model, omega)
+        meta = {
+            "solver": hist.solver_statistics,
+            "time_step_s": c.integrator().time_step_s,
+            "n_wheelset_modes": model.n_modes,
+            "n_track_coordinates": [tr.n_coordinates for tr in self.tracks],
+            "excitation": exc.description,
+            "resonances_hz": _resonances(model, omega, self.tracks),
+            "eulerian_frequencies_hz": [float(v) for v in f_eu[:40]],
+            "static_contact_force_n": [float(v) for v in q_static],
+        }
+        return RunResult(
+            time_s=t, travelled_distance_m=x, contact_force_n=F, wheel_displacement_m=w_wheel,
+            rail_displacement_m=w_rail, irregularity_m=r, section_stress_pa=stress, section_angles_rad=angles,
+            omega_rad_per_s=float(omega), speed_m_per_s=float(system.speed_m_per_s), q_static_n=np.asarray(q_static),
+            sigma_static_pa=sigma_static, case=c.data, metadata=meta, seed=exc.seed,
+            n_steps=hist.n_steps, wheelset_model=c.wheelset_model, excitation_type=exc.type,
+            excitation_frequency_hz=exc.excitation_frequency_hz, corrugation_depth_pp_m=exc.corrugation_depth_pp_m,
+            analysis_start_m=system.x0_m + float(c.run["run_in_m"]),
+            section_name=section.name if section is not None else "",
+            modal_coordinates=qw if c.data["outputs"].get("save_modal_coordinates") else None)
+
+
+def _coordinates():
+    import exudyn as exu
+
+    return exu.OutputVariableType.Coordinates
+
+
+def _resonances(model, omega, tracks) -> dict:
+    """Named resonance frequencies (Hz) to mark on spectra: the wheelset's first flexible
+    Eulerian frequencies at the run's spin speed and the track's pinned-pinned frequency."""
+    out = {}
+    f, _ = eulerian_frequencies_hz(model, omega)
+    flex = f[f > 1.0]
+    for i, v in enumerate(flex[:4]):
+        out[f"wheelset {i + 1}"] = float(v)
+    tr = tracks[0].track
+    pp = getattr(tr, "pinned_pinned_hz", None)
+    if callable(pp):
+        try:
+            out["pinned-pinned"] = float(pp())
+        except Exception:  # a resonance label is decoration, never a reason to fail a run
+            pass
+    return out
