@@ -125,6 +125,7 @@ def build_irregularity(case) -> Excitation:
     V = case.speed_m_per_s
     tables = [] if typ == "none" else [table]
     tables += list(table.get("extra", []))
+    tuned = any("tuned_to" in t for t in tables)
     comps = []
     for t in tables:
         try:
@@ -142,7 +143,6 @@ def build_irregularity(case) -> Excitation:
             check_contact_patch(irr, patch)
         except ValueError as exc:
             raise CaseError(f"[excitation]: {exc}") from exc
-    tuned = any("tuned_to" in t for t in tables)
     freq = depth = seed = None
     first = comps[0] if comps else None
     if isinstance(first, HarmonicCorrugation):

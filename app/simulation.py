@@ -86,7 +86,7 @@ class Simulation:
             from fe_import.analysis import build_modal_model
 
             w = self.case.data["wheelset"]
-            kw = {"n_modes": int(w["n_modes"]), "damping_ratio": float(w["damping_ratio"]),
+            kw = {"n_modes": int(w["n_modes"]), "flexible_damping_ratio": float(w["damping_ratio"]),
                   "progress": self.progress}
             if "element_size_m" in w:
                 kw["element_size_m"] = float(w["element_size_m"])
