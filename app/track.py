@@ -88,7 +88,7 @@ DIRECTIONS = ("vertical", "lateral", "torsion")
 
 # Converged default of the highest rail mode frequency kept (benchmarks/track.md, convergence
 # study of the static point deflection and of the receptance up to 5 kHz).
-DEFAULT_F_MAX_HZ = 6000.0
+DEFAULT_F_MAX_HZ = 10000.0
 
 
 class TrackParameterError(ValueError):
