@@ -80,6 +80,7 @@ __all__ = [
     "CyclicBlocks",
     "ComplexModes",
     "build_track",
+    "RailRowEvaluator",
     "DIRECTIONS",
     "DEFAULT_F_MAX_HZ",
 ]
@@ -424,6 +425,18 @@ class RailModes:
     def wavenumber_rad_per_m(self) -> np.ndarray:
         return 2 * np.pi * self.n / self.cyclic_length_m
 
+    @cached_property
+    def _k(self):
+        return self.wavenumber_rad_per_m
+
+    @cached_property
+    def _phase(self):
+        return 0.5 * np.pi * self.shape
+
+    @cached_property
+    def _minus_k_w(self):
+        return -self._k * self.w_amplitude
+
     def mode_rows(self, x_m, quantity: str = "displacement") -> np.ndarray:
         """Mode-shape values at positions x (vectorised): array (len(x), n_modes).
 
@@ -432,18 +445,16 @@ class RailModes:
         displacement). Row r times the modal coordinates gives the quantity at x[r].
         """
         x = np.atleast_1d(np.asarray(x_m, float))
-        kx = np.multiply.outer(x, self.wavenumber_rad_per_m)
-        c, s = np.cos(kx), np.sin(kx)
-        is_cos = self.shape == 0
-        k = self.wavenumber_rad_per_m
+        # cos(kx - shape pi/2) is cos(kx) for the cosine family and sin(kx) for the sine family
+        arg = np.multiply.outer(x, self._k) - self._phase
         if quantity == "displacement":
-            return np.where(is_cos, c, s) * self.w_amplitude
+            return np.cos(arg) * self.w_amplitude
         if quantity == "slope":
-            return np.where(is_cos, -s, c) * (k * self.w_amplitude)
+            return np.sin(arg) * self._minus_k_w
         if quantity == "rotation":
             if self.direction == "torsion":
                 raise ValueError("quantity 'rotation' (psi) exists for bending only; torsion: use 'displacement'")
-            return np.where(is_cos, s, -c) * self.psi_amplitude
+            return np.sin(arg) * self.psi_amplitude
         raise ValueError(f"quantity {quantity!r} is invalid: allowed 'displacement', 'rotation', 'slope'")
 
 
@@ -662,12 +673,32 @@ class TrackModel:
         sl = self.slices[direction]
         out[:, sl] = self.modes[direction].mode_rows(x, quantity)
         if corrected and quantity == "displacement" and self.params.residual_flexibility_correction:
-            Ke, Phi_s = self.pad_coupling[direction]
-            Kr = Ke @ residual_flexibility(self.params, self.modes[direction], self.params.sleeper_positions_m, x)
-            out[:, sl] -= (Phi_s.T @ Kr).T
+            A1, Ke, B, flex = self._correction_operators(direction)
+            rho = (full_flexibility(self.params, direction, np.subtract.outer(self.params.sleeper_positions_m, x))
+                   - B @ out[:, sl][:, flex].T)                      # (N_s, len(x)) = R(x_seats, x)
+            out[:, sl] -= (A1 @ rho).T
             if direction == "vertical":
-                out[:, self.slices["sleepers"]] += Kr.T
+                out[:, self.slices["sleepers"]] += (Ke @ rho).T
         return out
+
+    def row_evaluator(self, direction: str = "vertical", corrected: bool = True) -> "RailRowEvaluator":
+        """A fast scalar-x evaluator of ``rail_rows(x, direction)[0]`` (displacement) for the
+        per-step contact user function."""
+        cache = self.__dict__.setdefault("_evaluators", {})
+        key = (direction, corrected)
+        if key not in cache:
+            cache[key] = RailRowEvaluator(self, direction, corrected)
+        return cache[key]
+
+    def _correction_operators(self, direction):
+        """Cached (Phi_s^T K_e, K_e, Phi_s[:, flex] / omega^2, flex mask) for rail_rows."""
+        cache = self.__dict__.setdefault("_corr_cache", {})
+        if direction not in cache:
+            Ke, Phi_s = self.pad_coupling[direction]
+            om = self.modes[direction].omega_rad_per_s
+            flex = om > 0
+            cache[direction] = (Phi_s.T @ Ke, Ke, Phi_s[:, flex] / om[flex] ** 2, flex)
+        return cache[direction]
 
     def rail_displacement_rows(self, x_m) -> np.ndarray:
         """Vertical rail displacement rows at x (positive up), (len(x), n_coordinates), with the
@@ -753,6 +784,47 @@ class TrackModel:
         TT[n:, n:] = T
         # y = TT y_cyc, TT orthogonal: V = TT V_cyc, W = TT W_cyc (W^T V = W_cyc^T V_cyc = I)
         return ComplexModes(np.concatenate(lam_all), TT @ V_all, TT @ W_all)
+
+
+class RailRowEvaluator:
+    """row = evaluator(x): the (n_coordinates,) displacement row of ``TrackModel.rail_rows`` at
+    one position x (m), with everything but the x-dependent trig and closed-form terms
+    precomputed. Same numbers as rail_rows (to round-off)."""
+
+    def __init__(self, track: TrackModel, direction: str, corrected: bool):
+        m = track.modes[direction]
+        self.n = track.n_coordinates
+        self.sl = track.slices[direction]
+        self.k, self.phase, self.w = m._k, m._phase, m.w_amplitude
+        self.corrected = bool(corrected and track.params.residual_flexibility_correction)
+        self.ss = track.slices["sleepers"] if direction == "vertical" else None
+        if self.corrected:
+            p = track.params
+            A1, Ke, B, flex = track._correction_operators(direction)
+            self.A1, self.Ke, self.B, self.flex = A1, Ke, B, flex
+            self.xs = p.sleeper_positions_m
+            self.L = p.cyclic_length_m
+            a = p.cyclic_length_m / (2 * np.pi)
+            if direction == "torsion":
+                self.c4, self.c2 = 0.0, (2 / self.L) * a**2 / (p.rail_shear_modulus_pa * p.rail_torsion_constant_m4)
+            else:
+                _, _, ei, kga = _beam_constants(p, direction)
+                self.c4, self.c2 = (2 / self.L) * a**4 / ei, (2 / self.L) * a**2 / kga
+
+    def __call__(self, x: float) -> np.ndarray:
+        out = np.zeros(self.n)
+        phi = np.cos(self.k * x - self.phase) * self.w
+        out[self.sl] = phi
+        if self.corrected:
+            th = np.mod(2 * np.pi * (self.xs - x) / self.L, 2 * np.pi)
+            t2 = th * th
+            g = (self.c4 * (np.pi**4 / 90 - np.pi**2 * t2 / 12 + np.pi * t2 * th / 12 - t2 * t2 / 48)
+                 + self.c2 * (np.pi**2 / 6 - np.pi * th / 2 + t2 / 4))
+            rho = g - self.B @ phi[self.flex]
+            out[self.sl] -= self.A1 @ rho
+            if self.ss is not None:
+                out[self.ss] = self.Ke @ rho
+        return out
 
 
 def _support_arrays(p: TrackParameters):
