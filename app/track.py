@@ -952,7 +952,11 @@ def _cyclic_blocks(track: TrackModel) -> CyclicBlocks:
     labels = tuple((l[0], l[1], "free" if str(l[2]).startswith("free") else l[2]) for l in labels)
 
     def tr(A):
-        return sp.csr_matrix(T.T @ A @ T)
+        # T is the identity except on the sleeper block: transform only those rows and columns
+        B = A.copy()
+        B[:, ss] = B[:, ss] @ F
+        B[ss, :] = F.T @ B[ss, :]
+        return sp.csr_matrix(B)
 
     return CyclicBlocks(transformation=Ts, mass=tr(track.mass), damping=tr(track.damping),
                         stiffness=tr(track.stiffness), blocks=blocks, labels=labels)
