@@ -57,13 +57,14 @@ def fk_element(l, EI, kGA, rhoA, rhoI):
 class FETrack:
     """Cyclic FE track: rail dofs (w_i, th_i) at x_i = i h, then N_s sleeper displacements."""
 
-    def __init__(self, n_sleepers=70, d=0.6, per_bay=12, kp=1e9, cp=5e4, ms=162.0, kb=2e8, cb=1.5e5):
+    def __init__(self, n_sleepers=70, d=0.6, per_bay=12, kp=1e9, cp=5e4, ms=162.0, kb=2e8, cb=1.5e5,
+                 I=RAIL_I, kappa=KAPPA, to_ground=False):
         self.ns, self.d, self.m = n_sleepers, d, per_bay
         h = d / per_bay
         ne = n_sleepers * per_bay
         self.ne = ne
-        EI, kGA = E_STEEL * RAIL_I, KAPPA * G_STEEL * RAIL_AREA
-        rhoI = RAIL_MASS / RAIL_AREA * RAIL_I
+        EI, kGA = E_STEEL * I, kappa * G_STEEL * RAIL_AREA
+        rhoI = RAIL_MASS / RAIL_AREA * I
         ke, me = fk_element(h, EI, kGA, RAIL_MASS, rhoI)
         n = 2 * ne + n_sleepers
         self.n = n
@@ -76,6 +77,9 @@ class FETrack:
         cv = [0.0] * len(kv)
         for j in range(n_sleepers):
             r, s = 2 * j * per_bay, 2 * ne + j
+            if to_ground:  # pad from rail to ground; the sleeper dof is left as a decoupled unit spring
+                rows += [r, s]; cols += [r, s]; kv += [kp, 1.0]; cv += [cp, 0.0]; mv += [0.0, 1.0]
+                continue
             for (a, b, sk) in ((r, r, 1), (r, s, -1), (s, r, -1), (s, s, 1)):
                 rows.append(a); cols.append(b); kv.append(sk * kp); cv.append(sk * cp); mv.append(0.0)
             rows.append(s); cols.append(s); kv.append(kb); cv.append(cb); mv.append(ms)
@@ -182,6 +186,34 @@ def test_static_deflection_60kn_vs_fe(default_track):
         assert w < 0  # z up: the downward load deflects the rail downwards
         assert w == pytest.approx(w_fe, rel=1e-6)
     assert static_stiffness_n_per_m(default_track, MIDSPAN) == pytest.approx(60e3 / -default_track.static_deflection(MIDSPAN, -60e3), rel=1e-9)
+
+
+def test_lateral_and_torsion_static_vs_fe():
+    """Lateral: Timoshenko rail (I_z, kappa 0.5) on lateral pads to ground, FE with exact-stiffness
+    elements; torsion: St Venant rail (GJ) on rotational pads, linear FE (nodally exact for a
+    second-order ODE with nodal point loads). Both exact statically, as is the corrected modal
+    model: tolerance 1e-6 (observed ~1e-9)."""
+    p = TrackParameters(directions=("vertical", "lateral", "torsion"), f_max_hz=4000)
+    t = build_track(p)
+    fe = FETrack(per_bay=12, kp=p.rail_pad_lateral_stiffness_n_per_m, cp=0.0, I=5.123e-6, kappa=0.5, to_ground=True)
+    for x in (MIDSPAN, ABOVE_SLEEPER):
+        assert t.static_deflection(x, 1e4, "lateral") == pytest.approx(1e4 * fe.receptance([0.0], x).real[0], rel=1e-6)
+    # torsion FE: periodic linear elements, rotational pads at the sleepers
+    per_bay, d, ns = 12, 0.6, 70
+    ne, h = ns * per_bay, d / per_bay
+    GJ = G_STEEL * 2.092e-6
+    rows, cols, vals = [], [], []
+    for e in range(ne):
+        a, b = e, (e + 1) % ne
+        rows += [a, a, b, b]; cols += [a, b, a, b]; vals += [GJ / h, -GJ / h, -GJ / h, GJ / h]
+    for j in range(ns):
+        rows.append(j * per_bay); cols.append(j * per_bay); vals.append(p.rail_pad_rotational_stiffness_n_m_per_rad)
+    K = sp.csr_matrix((vals, (rows, cols)), shape=(ne, ne)).tocsc()
+    for x in (MIDSPAN, ABOVE_SLEEPER):
+        i = int(round(x / h))
+        rhs = np.zeros(ne); rhs[i] = 1e3
+        phi_fe = spla.spsolve(K, rhs)[i]
+        assert t.static_deflection(x, 1e3, "torsion") == pytest.approx(phi_fe, rel=1e-6)
 
 
 def test_static_point_deflection_truncation_rate():
