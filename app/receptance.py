@@ -37,9 +37,15 @@ def receptance(track: TrackModel, frequencies_hz, x_response_m: float, x_force_m
     out = np.empty(f.size, complex)
     blocks = track.cyclic_blocks
     if blocks is None:
-        M, C, K = track.mass, track.damping, track.stiffness
+        # the weighted Gram matrices U A^-1 U^T of all frequencies in one product (see _solve_general)
+        U = _seat_rows(track)
+        A_all = _rail_diagonal(track, om)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_A = np.where(A_all != 0, 1.0 / A_all, 0.0)
+        P = (U[:, None, :] * U[None, :, :]).reshape(-1, U.shape[1])
+        UAU_all = (P @ inv_A.real.T + 1j * (P @ inv_A.imag.T)).T.reshape(om.size, U.shape[0], U.shape[0])
         for i, w in enumerate(om):
-            out[i] = r @ np.linalg.solve(K - w * w * M + 1j * w * C, g)
+            out[i] = r @ _solve_general(track, w, g, UAU_all[i])
         return out + extra
     T = blocks.transformation
     rt, gt = T.T @ r, T.T @ g
@@ -52,6 +58,73 @@ def receptance(track: TrackModel, frequencies_hz, x_response_m: float, x_force_m
         D = Kb[None] - (om**2)[:, None, None] * Mb[None] + 1j * om[:, None, None] * Cb[None]
         out += np.linalg.solve(D, np.broadcast_to(gb, (f.size, gb.size))[..., None])[..., 0] @ rb
     return out + extra
+
+
+def _rail_dofs(track):
+    return np.concatenate([np.arange(track.slices[d].start, track.slices[d].stop) for d in track.modes])
+
+
+def _rail_diagonal(track, om):
+    """(n_freq, n_rail) diagonal rail dynamic stiffness omega_i^2 - w^2 + 2 i zeta omega_i w."""
+    o = np.concatenate([track.modes[d].omega_rad_per_s for d in track.modes])
+    zeta = track.params.rail_damping_ratio
+    w = np.atleast_1d(om)[:, None]
+    return o[None] ** 2 - w * w + 2j * zeta * o[None] * w
+
+
+def _seat_rows(track):
+    """U (n_dirs N_s, n_rail): rail displacement rows at the seats, per direction."""
+    dirs = list(track.modes)
+    ns = track.params.n_sleepers
+    U = np.zeros((len(dirs) * ns, _rail_dofs(track).size))
+    col = 0
+    for i, d in enumerate(dirs):
+        m = track.modes[d].n_modes
+        U[i * ns:(i + 1) * ns, col:col + m] = track.pad_coupling[d][1]
+        col += m
+    return U
+
+
+def _solve_general(track: TrackModel, w: float, b: np.ndarray, UAU=None) -> np.ndarray:
+    """Solve (K - w^2 M + i w C) x = b for a track with arbitrary supports using its structure:
+    rail block = diagonal A + U^T Z U (U: rail rows at the seats of every direction, Z: pad
+    impedances), sleepers coupled only through the vertical pads. The sleepers are eliminated
+    and the rail block is solved with the Woodbury identity (3 N_s-sized dense solves instead of
+    an n-sized one). Falls back to a dense solve when A is (nearly) singular (w = 0 with the
+    rigid mode, or w on an undamped rail frequency)."""
+    M, C, K = track.mass, track.damping, track.stiffness
+    n = track.n_coordinates
+    dirs = list(track.modes)
+    rail = _rail_dofs(track)
+    A = _rail_diagonal(track, w)[0]
+    if w == 0.0 or np.min(np.abs(A)) < 1e-9 * max(np.max(np.abs(A)), 1.0):
+        return np.linalg.solve(K - w * w * M + 1j * w * C, b)
+    ns = track.params.n_sleepers
+    U = _seat_rows(track)
+    Z = np.zeros((len(dirs) * ns, len(dirs) * ns), complex)
+    for i, d in enumerate(dirs):
+        Z[i * ns:(i + 1) * ns, i * ns:(i + 1) * ns] = track.pad_coupling[d][0] + 1j * w * track.pad_damping[d]
+    sl = track.slices["sleepers"]
+    iv = dirs.index("vertical")
+    Zv = Z[iv * ns:(iv + 1) * ns, iv * ns:(iv + 1) * ns]
+    S = K[sl, sl] - w * w * M[sl, sl] + 1j * w * C[sl, sl]
+    Zs = np.zeros((len(dirs) * ns, ns), complex)
+    Zs[iv * ns:(iv + 1) * ns] = Zv
+    br, bs = b[rail], b[sl]
+    Sinv_bs = np.linalg.solve(S, bs)
+    Sinv_ZsT = np.linalg.solve(S, Zs.T)
+    Y = Z - Zs @ Sinv_ZsT
+    rhs = br + U.T @ (Zs @ Sinv_bs)
+    Ainv_rhs = rhs / A
+    if UAU is None:
+        UAU = (U / A) @ U.T
+    corr = np.linalg.solve(np.eye(Y.shape[0]) + Y @ UAU, Y @ (U @ Ainv_rhs))
+    q = Ainv_rhs - (U.T @ corr) / A
+    z = Sinv_bs + Sinv_ZsT @ (U @ q)
+    x = np.zeros(n, complex)
+    x[rail] = q
+    x[sl] = z
+    return x
 
 
 def static_stiffness_n_per_m(track: TrackModel, x_m: float) -> float:

@@ -625,6 +625,7 @@ class TrackModel:
     damping: np.ndarray
     stiffness: np.ndarray
     pad_coupling: dict = field(default_factory=dict)  # direction -> (K_e (N_s, N_s), Phi_seats (N_s, n_modes))
+    pad_damping: dict = field(default_factory=dict)   # direction -> C_e (N_s, N_s)
 
     # -- sizes and sparse forms
     @property
@@ -869,6 +870,7 @@ def build_track(params: TrackParameters | None = None) -> TrackModel:
     K = np.zeros((n, n))
     zeta = p.rail_damping_ratio
     pad_coupling = {}
+    pad_damping = {}
     for d in p.directions:
         sl = slices[d]
         om = modes[d].omega_rad_per_s
@@ -885,6 +887,7 @@ def build_track(params: TrackParameters | None = None) -> TrackModel:
             kp, cp = s["rail_pad_rotational_stiffness_n_m_per_rad"], s["rail_pad_rotational_damping_n_m_s_per_rad"]
         Kp, Cp = _effective_pads(p, modes[d], xj, kp, cp)
         pad_coupling[d] = (Kp, Phi)
+        pad_damping[d] = Cp
         K[sl, sl] += Phi.T @ Kp @ Phi
         C[sl, sl] += Phi.T @ Cp @ Phi
         if d == "vertical":
@@ -901,7 +904,7 @@ def build_track(params: TrackParameters | None = None) -> TrackModel:
     K = 0.5 * (K + K.T)
     C = 0.5 * (C + C.T)
     return TrackModel(params=p, modes=modes, slices=slices, mass=M, damping=C, stiffness=K,
-                      pad_coupling=pad_coupling)
+                      pad_coupling=pad_coupling, pad_damping=pad_damping)
 
 
 def sleeper_dft_basis(n_sleepers: int):

@@ -75,7 +75,9 @@ class FETrack:
                 for b in range(4):
                     rows.append(dofs[a]); cols.append(dofs[b]); kv.append(ke[a, b]); mv.append(me[a, b])
         cv = [0.0] * len(kv)
+        kp_all = np.broadcast_to(np.asarray(kp, float), (n_sleepers,))
         for j in range(n_sleepers):
+            kp = kp_all[j]
             r, s = 2 * j * per_bay, 2 * ne + j
             if to_ground:  # pad from rail to ground; the sleeper dof is left as a decoupled unit spring
                 rows += [r, s]; cols += [r, s]; kv += [kp, 1.0]; cv += [cp, 0.0]; mv += [0.0, 1.0]
@@ -214,6 +216,27 @@ def test_lateral_and_torsion_static_vs_fe():
         rhs = np.zeros(ne); rhs[i] = 1e3
         phi_fe = spla.spsolve(K, rhs)[i]
         assert t.static_deflection(x, 1e3, "torsion") == pytest.approx(phi_fe, rel=1e-6)
+
+
+def test_non_uniform_supports_vs_fe():
+    """One pad at 30 % stiffness (sleeper 5, x = 3.0 m): the general (non-cyclic) path against
+    the FE track with the same soft pad. Static: exact (1e-6). Dynamic at frequencies away from
+    the sharp features (issue tolerance 5 %; observed < 0.6 %)."""
+    kp = np.full(70, 1e9)
+    kp[5] = 3e8
+    t = build_track(TrackParameters(rail_pad_stiffness_n_per_m=tuple(kp)))
+    assert t.cyclic_blocks is None
+    fe = FETrack(per_bay=24, kp=kp)
+    f = np.array([0.0, 50.0, 150.0, 300.0, 600.0, 1500.0, 2000.0])
+    for x in (3.0, 3.3):
+        a_fe = fe.receptance(f, x)
+        a = receptance(t, f, x)
+        assert a[0].real == pytest.approx(a_fe[0].real, rel=1e-6)
+        assert np.all(np.abs(np.abs(a[1:]) / np.abs(a_fe[1:]) - 1) < 0.05), np.abs(a) / np.abs(a_fe)
+    # the soft pad raises the static receptance above it
+    u = build_track(TrackParameters())
+    # (sanity only; observed +19 %)
+    assert receptance(t, [0.0], 3.0)[0].real > 1.1 * receptance(u, [0.0], 3.0)[0].real
 
 
 def test_static_point_deflection_truncation_rate():
