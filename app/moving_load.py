@@ -79,13 +79,10 @@ def run_moving_load(track: TrackModel, speed_m_per_s: float, force_n: float = -6
     handle = add_track_to_exudyn(mbs, track, basis=basis, storage=storage)
     n = handle.n_coordinates
     T = handle.transformation
-    ev = track.row_evaluator("vertical")
-    TT = None if basis == "physical" else sp.csr_matrix(T.T)
+    ev = track.row_evaluator("vertical", cyclic_basis=(basis == "cyclic"))  # rows in Exudyn coordinates
 
     def load_force(mbs_, t, item, q, q_t):
-        row = ev(x_start_m + speed_m_per_s * t)
-        f = row * (force_n * _ramp(t, ramp_time_s))
-        return f if TT is None else TT @ f
+        return ev(x_start_m + speed_m_per_s * t) * (force_n * _ramp(t, ramp_time_s))
 
     zero = exu.MatrixContainer()
     zero.SetWithSparseMatrix(sp.csr_matrix((n, n)), useDenseMatrix=(storage == "dense"))

@@ -682,13 +682,20 @@ class TrackModel:
                 out[:, self.slices["sleepers"]] += (Ke @ rho).T
         return out
 
-    def row_evaluator(self, direction: str = "vertical", corrected: bool = True) -> "RailRowEvaluator":
+    def row_evaluator(self, direction: str = "vertical", corrected: bool = True,
+                      cyclic_basis: bool = False) -> "RailRowEvaluator":
         """A fast scalar-x evaluator of ``rail_rows(x, direction)[0]`` (displacement) for the
-        per-step contact user function."""
+        per-step contact user function. cyclic_basis: the row in the cyclic coordinates
+        (sleepers in the DFT basis), i.e. rail_rows(x)[0] @ cyclic_blocks.transformation."""
         cache = self.__dict__.setdefault("_evaluators", {})
-        key = (direction, corrected)
+        key = (direction, corrected, cyclic_basis)
         if key not in cache:
-            cache[key] = RailRowEvaluator(self, direction, corrected)
+            F = None
+            if cyclic_basis:
+                if self.cyclic_blocks is None:
+                    raise ValueError("cyclic_basis needs uniform supports")
+                F, _ = sleeper_dft_basis(self.params.n_sleepers)
+            cache[key] = RailRowEvaluator(self, direction, corrected, F)
         return cache[key]
 
     def _correction_operators(self, direction):
@@ -792,7 +799,7 @@ class RailRowEvaluator:
     one position x (m), with everything but the x-dependent trig and closed-form terms
     precomputed. Same numbers as rail_rows (to round-off)."""
 
-    def __init__(self, track: TrackModel, direction: str, corrected: bool):
+    def __init__(self, track: TrackModel, direction: str, corrected: bool, sleeper_basis=None):
         m = track.modes[direction]
         self.n = track.n_coordinates
         self.sl = track.slices[direction]
@@ -802,7 +809,9 @@ class RailRowEvaluator:
         if self.corrected:
             p = track.params
             A1, Ke, B, flex = track._correction_operators(direction)
-            self.A1, self.Ke, self.B, self.flex = A1, Ke, B, flex
+            self.A1, self.B, self.flex = A1, np.ascontiguousarray(B), flex
+            # sleeper columns: K_e rho (physical) or F^T K_e rho (DFT basis)
+            self.Ke = Ke if sleeper_basis is None else np.ascontiguousarray(sleeper_basis.T @ Ke)
             self.xs = p.sleeper_positions_m
             self.L = p.cyclic_length_m
             a = p.cyclic_length_m / (2 * np.pi)

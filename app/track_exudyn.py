@@ -55,6 +55,11 @@ class TrackExudynHandle:
             return rows
         return np.asarray((self.transformation.T @ rows.T).T)
 
+    def row_evaluator(self, direction: str = "vertical", corrected: bool = True):
+        """Fast scalar-x evaluator of the displacement row in the Exudyn coordinates (for the
+        contact's per-step user function): row = evaluator(x)."""
+        return self.track.row_evaluator(direction, corrected, cyclic_basis=(self.basis == "cyclic"))
+
     def load_point_flexibility(self, x_m, direction: str = "vertical") -> np.ndarray:
         return self.track.load_point_flexibility(x_m, direction)
 

@@ -68,3 +68,14 @@ def test_moving_load_low_speed_is_quasi_static(small_track):
     assert np.all(w < 0)
     x = r.position_m[after]
     assert abs(x[np.argmax(w)] - 0.6) < 0.05 or abs(x[np.argmax(w)] - 0.0) < 0.05
+
+
+@pytest.mark.parametrize("basis", ["cyclic", "physical"])
+def test_handle_row_evaluator_matches_rows(small_track, basis):
+    SC = exu.SystemContainer()
+    h = add_track_to_exudyn(SC.AddSystem(), small_track, basis=basis)
+    ev = h.row_evaluator()
+    for x in (0.0, 0.3, 12.34):
+        # tolerance: round-off of the residual-flexibility part (see test_mode_rows_vectorised)
+        ref = h.rail_displacement_rows(x)[0]
+        assert np.allclose(ev(x), ref, rtol=0, atol=1e-9 * np.abs(ref).max())

@@ -179,3 +179,20 @@ def test_parameters_hashable_and_lists_accepted():
     p = TrackParameters.from_dict({"rail_pad_stiffness_n_per_m": [1e9] * 70, "directions": ["vertical", "torsion"]})
     hash(p)
     assert p.uniform_supports and p.directions == ("vertical", "torsion")
+
+
+def test_complex_mode_propagator_composes_exactly():
+    """k steps of the zero-order-hold propagator with a constant force equal the closed form
+    eta(t) = (exp(lambda t) - 1) / lambda g at t = k h (semigroup property)."""
+    t = build_track(P.replace(f_max_hz=2000))
+    cm = t.complex_modes()
+    _, B = t.state_space()
+    g = cm.left.T @ (B @ t.rail_displacement_rows(0.3)[0])
+    h, k = 1e-4, 50
+    E, G = cm.propagator(h)
+    eta = np.zeros_like(g)
+    for _ in range(k):
+        eta = E * eta + G * g
+    ref = (np.exp(cm.eigenvalues * k * h) - 1) / cm.eigenvalues * g
+    # tolerance: k = 50 roundings of complex products
+    assert np.allclose(eta, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
