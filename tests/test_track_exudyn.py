@@ -76,6 +76,8 @@ def test_handle_row_evaluator_matches_rows(small_track, basis):
     h = add_track_to_exudyn(SC.AddSystem(), small_track, basis=basis)
     ev = h.row_evaluator()
     for x in (0.0, 0.3, 12.34):
-        # tolerance: round-off of the residual-flexibility part (see test_mode_rows_vectorised)
+        # tolerance: the residual flexibility is G(dx) - sum_kept (terms ~1.6e-5 m/N cancelling
+        # to ~1e-11) times the 1 GN/m pads, evaluated in a different summation order:
+        # ~1e-8 of the row magnitude (observed 6e-9)
         ref = h.rail_displacement_rows(x)[0]
-        assert np.allclose(ev(x), ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+        assert np.allclose(ev(x), ref, rtol=0, atol=5e-8 * np.abs(ref).max())
