@@ -52,10 +52,49 @@ def run(f_max, basis, storage, steps, h=1e-5):
                 step_us=(t4 - t3) / steps * 1e6)
 
 
+def convergence_study():
+    """f_max study: point receptance vs the independent FE track (tests/test_track_receptance.py,
+    48 elements per bay), max |alpha| error away from the features (+/- 3 % around FE minima
+    and around FE maxima above 500 Hz), and the static point deflection without the
+    residual-flexibility correction."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from test_track_receptance import FETrack
+
+    from app.receptance import local_maxima, receptance
+    from app.track import TrackParameters, build_track
+    f = np.geomspace(10, 5000, 300)
+    fe = FETrack(per_bay=48)
+    print("| f_max (Hz) | vertical modes | x | max err 10 Hz-3 kHz | max err 10 Hz-5 kHz | "
+          "peaks (Hz) | static err, uncorrected |")
+    print("|---|---|---|---|---|---|---|")
+    refs = {x: fe.receptance(f, x) for x in (0.3, 0.0)}
+    stat = {x: fe.receptance([0.0], x).real[0] for x in (0.3, 0.0)}
+    for f_max in (3000.0, 4000.0, 6000.0, 8000.0, 10000.0, 12000.0):
+        t = build_track(TrackParameters(f_max_hz=f_max))
+        t0 = build_track(TrackParameters(f_max_hz=f_max, residual_flexibility_correction=False))
+        for x, a_fe in refs.items():
+            a = receptance(t, f, x)
+            away = np.ones(f.size, bool)
+            for fr in np.concatenate([local_maxima(f, 1 / np.abs(a_fe), 10, 5000),
+                                      local_maxima(f, np.abs(a_fe), 500, 5000)]):
+                away &= np.abs(f / fr - 1) > 0.03
+            e = np.abs(np.abs(a) / np.abs(a_fe) - 1)
+            se = t0.static_deflection(x, 1.0) / stat[x] - 1
+            print(f"| {f_max:.0f} | {t.n_modes['vertical']} | {x} | {e[away & (f <= 3000)].max():.3f} | "
+                  f"{e[away].max():.3f} | {', '.join(f'{v:.0f}' for v in local_maxima(f, np.abs(a), 10, 5000))} | "
+                  f"{se:+.4f} |", flush=True)
+    print("FE peaks: " + "; ".join(f"x={x}: " + ", ".join(f"{v:.0f}" for v in local_maxima(f, np.abs(a), 10, 5000))
+                                   for x, a in refs.items()))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--convergence", action="store_true", help="run the f_max convergence study instead")
     a = ap.parse_args()
+    if a.convergence:
+        convergence_study()
+        return
     import exudyn
     print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.processor() or platform.machine()}, "
           f"python {platform.python_version()}, exudyn {exudyn.__version__}, numpy {np.__version__}")
