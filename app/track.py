@@ -48,9 +48,17 @@ equilibrium under self-weight, so the unloaded static state is q = 0):
 
     M q'' + C q' + K q = f,   q = [rail modal coordinates (vertical, lateral, torsion), sleeper z]
 
-with M = diag(I, m_s), K_rr = diag(omega^2) + sum_j k_pj phi(x_j) phi(x_j)^T,
-K_rs[:, j] = -k_pj phi_v(x_j), K_ss = diag(k_pj + k_bj) (C alike, plus rail modal damping
-2 zeta omega on the diagonal). A point force F_z at x enters as f = phi_v(x)^T F_z.
+with M = diag(I, m_s), K_rr = diag(omega^2) + Phi_s^T K_e Phi_s, K_rs = -Phi_s^T K_e,
+K_ss = K_e + diag(k_b) (C alike with C_e, plus rail modal damping 2 zeta omega), Phi_s the
+rail mode rows at the seats. Without correction K_e = diag(k_p). With the residual-flexibility
+correction (default) the truncated rail modes (f > f_max) are kept quasi-statically: their
+flexibility R between the seats (closed form: full periodic-beam flexibility minus the kept
+modes, ``residual_flexibility``) acts in series with the pads, K_e = (diag(1/k_p) + R)^-1, and
+the rail displacement row at x becomes r(x) = [phi(x) - Phi_s^T K_e rho(x); K_e rho(x)]
+(rho(x) = R(x_seats, x)), plus an own-load flexibility R(x, x) - rho^T K_e rho for the
+displacement under a load at x. This makes every static point response exact for any f_max
+(otherwise it converges like 1/f_max, Timoshenko shear). A point force F_z at x enters as
+f = r(x)^T F_z (symmetric formulation).
 
 Cyclic block structure (uniform supports): sleepers at x_j = j d give phi_n(x_j) =
 a cos(2 pi n j / N_s) or a sin(2 pi n j / N_s). By the discrete orthogonality of these sums the

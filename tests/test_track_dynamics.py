@@ -87,3 +87,41 @@ def test_two_rails_in_one_system():
     assert hl.node_number != hr.node_number
     assert np.abs(qr).max() == 0.0
     assert np.allclose(ql, left.static_response(0.3, F), rtol=0, atol=1e-8 * np.abs(ql).max())
+
+
+def test_moving_load_50_m_per_s_vs_exact_modal_propagation():
+    """Moving 60 kN load at 50 m/s (sleeper passing 83 Hz, near the 126 Hz track resonance, so
+    the response is dynamic). Reference: the track's complex modes propagated exactly over each
+    step with the force held at its mid-step value (2nd order in h, independent of Exudyn).
+    Exudyn: generalized-alpha with spectral radius 1 (no numerical damping), same h = 1e-5 s.
+    Tolerance 0.1 % of the sleeper-passing variation of the deflection: both integrators are
+    2nd order, (omega h)^2/12 < 1e-4 for the 126 Hz - 1 kHz content of the response
+    (observed 5e-5); the dynamic part (deviation from quasi-static) is ~7 % of the variation."""
+    from app.moving_load import _ramp, run_moving_load
+
+    tr = build_track(TrackParameters(f_max_hz=3000))
+    V, F0, ramp, dist, h = 50.0, -60e3, 0.01, 0.9, 1e-5
+    r = run_moving_load(tr, V, force_n=F0, distance_m=dist, time_step_s=h, ramp_time_s=ramp,
+                        spectral_radius=1.0)
+    cm = tr.complex_modes()
+    _, B = tr.state_space()
+    WB = cm.left.T @ B
+    E, G = cm.propagator(h)
+    ev = tr.row_evaluator()
+    n = tr.n_coordinates
+    eta = np.zeros(2 * n, complex)
+    w_ref = [0.0]
+    for k in range(r.n_steps):
+        tm = (k + 0.5) * h
+        eta = E * eta + G * (WB @ (ev(V * tm) * F0 * _ramp(tm, ramp)))
+        t1 = (k + 1) * h
+        q = (cm.right[:n] @ eta).real
+        w_ref.append(ev(V * t1) @ q + tr.load_point_flexibility(V * t1)[0] * F0 * _ramp(t1, ramp))
+    w_ref = np.array(w_ref)
+    m = min(len(w_ref), len(r.deflection_m))
+    after = r.time_s[:m] > 0.02
+    w_exu, w_ex = r.deflection_m[:m][after], w_ref[:m][after]
+    variation = w_ex.max() - w_ex.min()
+    assert np.abs(w_exu - w_ex).max() < 1e-3 * variation
+    # the response is dynamic: it differs from the quasi-static deflection by more than the tolerance
+    assert np.abs(r.quasi_static_m[:m][after] - w_ex).max() > 0.05 * variation
