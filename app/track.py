@@ -226,6 +226,8 @@ class TrackParameters:
     "torsion"); vertical must be present (the sleepers carry vertical load only).
     ``f_max_hz``: every rail mode (all wavenumbers, both branches) with a natural frequency
     <= f_max_hz is kept, in each direction.
+    ``f_max_lateral_hz`` / ``f_max_torsion_hz``: optional per-direction limits (None: f_max_hz);
+    torsion waves are slow (780 m/s), so 10 kHz keeps ~1080 torsion modes.
     ``residual_flexibility_correction``: add the quasi-static flexibility of all truncated rail
     modes at the (fixed) rail seats in series with the pads (see ``residual_flexibility``).
     Without it the static point deflection converges only like 1 / f_max (the shear
@@ -255,6 +257,8 @@ class TrackParameters:
     rail_pad_rotational_stiffness_n_m_per_rad: float | tuple = 1.0e9 * _UIC60_FOOT_WIDTH_M**2 / 12.0
     rail_pad_rotational_damping_n_m_s_per_rad: float | tuple = 5.0e4 * _UIC60_FOOT_WIDTH_M**2 / 12.0
     f_max_hz: float = DEFAULT_F_MAX_HZ
+    f_max_lateral_hz: float | None = None
+    f_max_torsion_hz: float | None = None
     directions: tuple = ("vertical",)
     residual_flexibility_correction: bool = True
 
@@ -294,11 +298,17 @@ class TrackParameters:
         bad = [d for d in self.directions if d not in DIRECTIONS]
         if bad or len(set(self.directions)) != len(self.directions) or "vertical" not in self.directions:
             _fail("directions", self.directions, f"distinct names from {DIRECTIONS}, including 'vertical'")
+        for name in ("f_max_lateral_hz", "f_max_torsion_hz"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0):
+                _fail(name, v, "None or a finite number > 0")
         # f_max must keep at least one flexible mode in every direction
         for d in self.directions:
             f1 = _first_flexible_frequency_hz(self, d)
-            if self.f_max_hz < f1:
-                _fail("f_max_hz", self.f_max_hz,
+            if self.f_max_for(d) < f1:
+                name = {"vertical": "f_max_hz", "lateral": "f_max_lateral_hz", "torsion": "f_max_torsion_hz"}[d]
+                name = name if getattr(self, name) is not None else "f_max_hz"
+                _fail(name, self.f_max_for(d),
                       f">= {f1:.4g} Hz (the lowest flexible rail mode in direction {d!r} for this "
                       f"cyclic length); a lower f_max keeps no flexible mode")
 
@@ -324,6 +334,11 @@ class TrackParameters:
         return dataclasses.replace(self, **changes)
 
     # ------------------------------------------------------------------ derived
+    def f_max_for(self, direction: str) -> float:
+        """Highest rail mode frequency kept in a direction (Hz)."""
+        v = {"lateral": self.f_max_lateral_hz, "torsion": self.f_max_torsion_hz}.get(direction)
+        return float(self.f_max_hz if v is None else v)
+
     @property
     def cyclic_length_m(self) -> float:
         return self.n_sleepers * self.sleeper_spacing_m
@@ -467,10 +482,11 @@ class RailModes:
 
 
 def rail_modes(p: TrackParameters, direction: str, f_max_hz: float | None = None) -> RailModes:
-    """All periodic rail modes of one direction with frequency <= f_max_hz (default p.f_max_hz)."""
+    """All periodic rail modes of one direction with frequency <= f_max_hz (default
+    p.f_max_for(direction))."""
     if direction not in DIRECTIONS:
         _fail("direction", direction, f"one of {DIRECTIONS}")
-    f_max = p.f_max_hz if f_max_hz is None else float(f_max_hz)
+    f_max = p.f_max_for(direction) if f_max_hz is None else float(f_max_hz)
     L = p.cyclic_length_m
     w_max = 2 * np.pi * f_max
     rho = p.rail_mass_per_length_kg_per_m / p.rail_area_m2

@@ -164,10 +164,19 @@ def test_complex_modes_reconstruct_state_matrix():
     ("f_max_hz", 0.1, "f_max_hz"),
     ("directions", ("lateral",), "directions"),
     ("rail_pad_stiffness_n_per_m", [1e9, 1e9], "n_sleepers"),
+    ("f_max_lateral_hz", -5.0, "f_max_lateral_hz"),
 ])
 def test_bad_input_errors(key, value, match):
     with pytest.raises(TrackParameterError, match=match):
         TrackParameters.from_dict({key: value})
+
+
+def test_per_direction_f_max():
+    p = P.replace(directions=("vertical", "torsion"), f_max_torsion_hz=3000.0)
+    assert build_track(p).modes["torsion"].frequency_hz.max() <= 3000.0
+    assert build_track(p).modes["vertical"].frequency_hz.max() > 3000.0
+    with pytest.raises(TrackParameterError, match="f_max_torsion_hz"):
+        P.replace(directions=("vertical", "torsion"), f_max_torsion_hz=1.0)
 
 
 def test_unknown_key_rejected():
