@@ -617,11 +617,16 @@ class ComplexModes:
     W^T V = I (so W^T A = diag(lambda) W^T). Modal state eta = W^T y evolves exactly as
     eta_i' = lambda_i eta_i + (W^T B f)_i: over a step h with f constant,
     eta(t + h) = exp(lambda h) eta + (exp(lambda h) - 1) / lambda (W^T B f).
+    ``right_sparse`` / ``left_sparse``: the same matrices as CSR (block-sparse when computed from
+    the cyclic blocks) for cheap per-step products: ``modal_force(f)``, ``coordinates(eta)``.
     """
 
     eigenvalues: np.ndarray
     right: np.ndarray
     left: np.ndarray
+    mass_diagonal: np.ndarray
+    right_sparse: sp.csr_matrix
+    left_sparse: sp.csr_matrix
 
     def propagator(self, h: float):
         """(E, G): exact zero-order-hold step in modal state, eta+ = E * eta + G * (W^T B f)."""
@@ -630,6 +635,25 @@ class ComplexModes:
         with np.errstate(divide="ignore", invalid="ignore"):
             G = np.where(np.abs(lam * h) > 1e-12, (E - 1.0) / lam, h)
         return E, G
+
+    def modal_force(self, f) -> np.ndarray:
+        """W^T B f for a generalised force f (n,) on the coordinates q."""
+        n = self.mass_diagonal.size
+        return self._left_lower_T @ (np.asarray(f) / self.mass_diagonal)
+
+    def coordinates(self, eta) -> np.ndarray:
+        """q = Re(V[:n] eta) (n,) from the modal state."""
+        return (self._right_upper @ eta).real
+
+    @cached_property
+    def _left_lower_T(self):
+        n = self.mass_diagonal.size
+        return sp.csr_matrix(self.left_sparse[n:].T)
+
+    @cached_property
+    def _right_upper(self):
+        n = self.mass_diagonal.size
+        return sp.csr_matrix(self.right_sparse[:n])
 
 
 @dataclass(frozen=True)
@@ -787,15 +811,22 @@ class TrackModel:
         B = np.vstack([np.zeros((n, n)), minv])
         return A, B
 
-    def complex_modes(self) -> ComplexModes:
-        """Complex modes of the whole track; block by block when the cyclic form exists."""
+    def complex_modes(self, cyclic_coordinates: bool = False) -> ComplexModes:
+        """Complex modes of the whole track; block by block when the cyclic form exists.
+
+        cyclic_coordinates: return the modes of the system in the cyclic coordinates
+        (q = T q_cyc, sleepers in the DFT basis; uniform supports only). V and W are then exactly
+        block-sparse (fastest per-step products); pair them with
+        ``row_evaluator(cyclic_basis=True)``."""
         n = self.n_coordinates
         blocks = self.cyclic_blocks
         if blocks is None:
+            if cyclic_coordinates:
+                raise ValueError("cyclic_coordinates needs uniform supports")
             A, _ = self.state_space()
             lam, V = scipy.linalg.eig(A)
             W = np.linalg.inv(V).T
-            return ComplexModes(lam, V, W)
+            return ComplexModes(lam, V, W, np.diag(self.mass).copy(), sp.csr_matrix(V), sp.csr_matrix(W))
         T = blocks.transformation.toarray()
         lam_all, V_all, W_all = [], np.zeros((2 * n, 2 * n), complex), np.zeros((2 * n, 2 * n), complex)
         col = 0
@@ -814,8 +845,15 @@ class TrackModel:
         TT = np.zeros((2 * n, 2 * n))
         TT[:n, :n] = T
         TT[n:, n:] = T
+        if cyclic_coordinates:
+            Vc, Wc = sp.csr_matrix(V_all), sp.csr_matrix(W_all)
+            return ComplexModes(np.concatenate(lam_all), V_all, W_all, np.diag(blocks.mass.toarray()).copy(), Vc, Wc)
         # y = TT y_cyc, TT orthogonal: V = TT V_cyc, W = TT W_cyc (W^T V = W_cyc^T V_cyc = I)
-        return ComplexModes(np.concatenate(lam_all), TT @ V_all, TT @ W_all)
+        TTs = sp.csr_matrix(TT)
+        Vs = TTs @ sp.csr_matrix(V_all)
+        Ws = TTs @ sp.csr_matrix(W_all)
+        return ComplexModes(np.concatenate(lam_all), Vs.toarray(), Ws.toarray(), np.diag(self.mass).copy(),
+                            sp.csr_matrix(Vs), sp.csr_matrix(Ws))
 
 
 class RailRowEvaluator:

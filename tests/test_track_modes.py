@@ -205,3 +205,26 @@ def test_complex_mode_propagator_composes_exactly():
     ref = (np.exp(cm.eigenvalues * k * h) - 1) / cm.eigenvalues * g
     # tolerance: k = 50 roundings of complex products
     assert np.allclose(eta, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
+
+
+def test_complex_modes_cyclic_coordinates_equivalent():
+    """The block-sparse complex modes in cyclic coordinates (with the cyclic-basis rows) give
+    the same response as the physical-coordinate modes; and modal_force = W^T B f."""
+    t = build_track(P.replace(f_max_hz=2000))
+    cp, cc = t.complex_modes(), t.complex_modes(cyclic_coordinates=True)
+    evp, evc = t.row_evaluator(), t.row_evaluator(cyclic_basis=True)
+    _, B = t.state_space()
+    f = evp(0.3)
+    assert np.allclose(cp.modal_force(f), cp.left.T @ (B @ f), rtol=0, atol=1e-12 * np.abs(cp.left.T @ (B @ f)).max())
+    E, G = cp.propagator(1e-4)
+    Ec, Gc = cc.propagator(1e-4)
+    ep = np.zeros(cp.eigenvalues.size, complex)
+    ec = ep.copy()
+    for k in range(40):
+        x = 0.3 + 0.002 * k
+        ep = E * ep + G * cp.modal_force(evp(x) * -6e4)
+        ec = Ec * ec + Gc * cc.modal_force(evc(x) * -6e4)
+    wp, wc = evp(x) @ cp.coordinates(ep), evc(x) @ cc.coordinates(ec)
+    # tolerance: different (block vs full) eigen-decompositions, round-off only
+    assert wc == pytest.approx(wp, rel=1e-8)
+    assert cc.left_sparse.nnz < 0.1 * cc.left.size   # exactly block-sparse
