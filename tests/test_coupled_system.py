@@ -1,0 +1,148 @@
+"""The coupled system: static equilibrium, the rigid switch, sleeper passing, wheel flat, failures.
+
+Each check is against something the code under test does not produce itself: statics of the
+loads (the 120 kN axle load splits equally), the full-FE static stress of fe_import, the
+sleeper-passing frequency V / d, the definition of loss of contact (F = 0 exactly).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coupled_support import simulation, track_model, wheelset_model
+
+
+def _static(sim):
+    from app.system import solve_static
+
+    system = sim.build()
+    forces = solve_static(system)
+    import exudyn as exu
+
+    qw = np.asarray(system.mbs.GetNodeOutput(system.wheel_node, exu.OutputVariableType.Coordinates))
+    return system, forces, qw
+
+
+@pytest.mark.parametrize("rigid", [False, True], ids=["flexible", "rigid"])
+def test_static_equilibrium_each_wheel_carries_half_the_axle_load(rigid):
+    sim = simulation(["speed_kmh=300", "excitation.type='none'"], rigid=rigid)
+    system, forces, qw = _static(sim)
+    # statics: 120 kN axle load (wheelset weight included) shared by two identical contacts;
+    # the issue's tolerance is 0.2 %, the solver reaches round-off
+    assert forces == pytest.approx([60e3, 60e3], rel=2e-3)
+    assert forces[0] == pytest.approx(forces[1], rel=1e-9)
+    # gravity check: the rigid modal weights reproduce the mass (sum a_k^2 = m for unit
+    # translation in mass-normalised modes)
+    a = system.state["vertical_modal_weight"]
+    assert np.sum(a ** 2) == pytest.approx(sim.wheelset.mass_kg, rel=1e-6)
+
+
+def test_static_stress_equals_the_wheelset_full_fe_static_stress():
+    """The coupled static state's rotating-bending amplitude at the section (first circumferential
+    harmonic of sigma_yy) against fe_import's full FE static solution under the same loads.
+    1 %: the modal truncation of a point-loaded static stress (DESIGN 2.6); measured 0.35 %."""
+    sim = simulation(["speed_kmh=1", "excitation.type='none'"])
+    system, forces, qw = _static(sim)
+    sec = sim.wheelset.sections[0]
+    field = np.asarray(sec.stress_modes_pa) @ qw
+    c1 = 2 * abs(np.fft.rfft(field)[1]) / field.size
+    ref = sim.wheelset.metadata["static_stress"][sec.name]["full_fe_amplitude_mpa"] * 1e6
+    assert c1 == pytest.approx(ref, rel=0.01)
+
+
+def test_rigid_switch_uses_the_six_rigid_modes_and_smooth_track_gives_only_sleeper_passing():
+    sim = simulation(["speed_kmh=200", "excitation.type='none'", "run.run_in_m=2", "run.length_m=6",
+                      "outputs.plots=false"], rigid=True)
+    assert sim.wheelset.n_modes == 6
+    assert all(t == "rigid" for t in sim.wheelset.mode_types)
+    res = sim.run()
+    m = res.analysis_mask()
+    F = res.contact_force_n[m, 0]
+    t = res.time_s[m]
+    V = 200 / 3.6
+    f_sleeper = V / 0.6
+    # the force fluctuation is periodic with the sleeper passing: its spectrum peaks at V/d
+    x = F - F.mean()
+    n = x.size
+    spec = np.abs(np.fft.rfft(x * np.hanning(n)))
+    freqs = np.fft.rfftfreq(n, t[1] - t[0])
+    f_peak = freqs[np.argmax(spec[1:]) + 1]
+    assert f_peak == pytest.approx(f_sleeper, abs=1.5 * (freqs[1] - freqs[0]))
+    # and it repeats bay after bay: with no irregularity the steady state is periodic in the
+    # sleeper-passing period (the cyclic track is exactly periodic with d); 5 % of the range
+    # allows for the start transient still decaying (P2 damping) over the recorded 6 m
+    lag = int(round((0.6 / V) / (t[1] - t[0])))
+    late = slice(x.size // 2, x.size - lag)
+    drift = np.max(np.abs(F[late.start + lag:late.stop + lag] - F[late]))
+    assert drift < 0.05 * np.ptp(F)
+    assert res.wheelset_model == "rigid"
+
+
+def test_wheel_flat_loses_contact_with_exactly_zero_force_and_finite_impact():
+    sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
+                      "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false"], rigid=True)
+    res = sim.run()
+    F = res.contact_force_n[:, 0]
+    assert np.all(np.isfinite(F))
+    lost = F == 0.0
+    assert lost.any(), "a 50 mm flat at 50 km/h must unload the wheel completely"
+    # while it lasts, the Hertz law gives exactly zero (no tension), and the wheel-rail gap opens
+    gap = res.wheel_displacement_m[lost, 0] - res.rail_displacement_m[lost, 0] - res.irregularity_m[lost, 0]
+    assert np.all(gap >= 0.0)
+    # the impact after the loss is finite and several times the static load (Newton & Clark)
+    assert 1.5 * res.q_static_n[0] < F.max() < 20 * res.q_static_n[0]
+
+
+def test_solver_failure_reports_time_and_state_and_writes_nothing(tmp_path, monkeypatch):
+    """An irregularity that turns NaN at x = 0.3 m makes the Hertz force NaN: the solver fails;
+    the error names the time and the contact position, and no results file appears."""
+    from app import run_case as rc
+    from app.system import SimulationError
+
+    sim = simulation(["speed_kmh=100", "run.run_in_m=0.5", "run.length_m=0.5"], rigid=True)
+
+    class Bad:
+        irregularity = None
+        type = "none"
+        excitation_frequency_hz = None
+        corrugation_depth_pp_m = None
+        seed = None
+        description = "NaN after 0.3 m"
+        tuned = False
+
+        def __call__(self, x):
+            return np.array([0.0, 0.0]) if x < 0.3 else np.array([np.nan, np.nan])
+
+    sim.__dict__["excitation"] = Bad()
+    with pytest.raises(SimulationError, match=r"t = .* s \(contact at x = "):
+        sim.run()
+
+    def failing_run(self, progress=None):
+        raise SimulationError("dynamic solve failed at t = 0.01 s (contact at x = 0.3 m): test")
+
+    monkeypatch.setattr("app.simulation.Simulation.run", failing_run)
+    with pytest.raises(SimulationError):
+        rc.run_case(sim.case, tmp_path / "out", progress=False, wheelset_model=wheelset_model(),
+                    track_models=[track_model()])
+    assert not (tmp_path / "out" / "result.h5").exists()
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_tuned_wavelengths_follow_the_track_and_the_campbell_data():
+    from app.excitation import bending_frequencies_hz
+    from app.simulation import resolve_tuning
+    from app.track_analysis import pinned_pinned_frequency_hz
+
+    sim = simulation(["speed_kmh=300", "excitation.type='harmonic'", "excitation.tuned_to='pinned_pinned'",
+                      "excitation.iso3095_multiple=10"])
+    V = 300 / 3.6
+    case = resolve_tuning(sim.case, sim.wheelset, 0.46)
+    f_pp = pinned_pinned_frequency_hz(case.track_parameters(), "vertical")
+    assert case.excitation["wavelength_m"] == pytest.approx(V / f_pp, rel=1e-12)
+    # the Campbell pairs: forward above backward, both near the free-free first bending pair
+    pairs = bending_frequencies_hz(sim.wheelset, V / 0.46)
+    f_free = [f for f, ty, nd in zip(sim.wheelset.frequencies_hz, sim.wheelset.mode_types,
+                                     sim.wheelset.nodal_diameters) if ty == "bending" and nd == 1][0]
+    bwd, fwd = pairs[0]
+    assert bwd < fwd
+    assert abs(0.5 * (bwd + fwd) - f_free) < 0.1 * f_free
