@@ -22,7 +22,7 @@ def run_case(case, out_dir, progress: bool = True, wheelset_model=None, track_mo
         from tqdm import tqdm
 
         total_m = float(case.run["run_in_m"]) + float(case.run["length_m"])
-        bar = tqdm(total=round(total_m, 2), unit="m", desc=f"{case.name} (simulated distance)",
+        bar = tqdm(total=round(total_m, 2), unit="m", desc=f"{case.name} (simulated distance)", mininterval=1.0,
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} m [{elapsed}<{remaining}]")
 
         def report(fraction):
