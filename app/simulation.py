@@ -220,18 +220,16 @@ def _coordinates():
 
 
 def _resonances(model, omega, tracks) -> dict:
-    """Named resonance frequencies (Hz) to mark on spectra: the wheelset's first flexible
-    Eulerian frequencies at the run's spin speed and the track's pinned-pinned frequency."""
+    """Named resonance frequencies (Hz) to mark on spectra: the wheelset's first two bending
+    pairs at the run's spin speed (backward / forward branches) and the track's vertical
+    pinned-pinned frequency."""
+    from app.excitation import bending_frequencies_hz
+    from app.track_analysis import pinned_pinned_frequency_hz
+
     out = {}
-    f, _ = eulerian_frequencies_hz(model, omega)
-    flex = f[f > 1.0]
-    for i, v in enumerate(flex[:4]):
-        out[f"wheelset {i + 1}"] = float(v)
-    tr = tracks[0].track
-    pp = getattr(tr, "pinned_pinned_hz", None)
-    if callable(pp):
-        try:
-            out["pinned-pinned"] = float(pp())
-        except Exception:  # a resonance label is decoration, never a reason to fail a run
-            pass
+    if model.n_modes > model.n_rigid:
+        for i, (bwd, fwd) in enumerate(bending_frequencies_hz(model, omega)[:2]):
+            out[f"bending {i + 1} backward"] = float(bwd)
+            out[f"bending {i + 1} forward"] = float(fwd)
+    out["pinned-pinned"] = float(pinned_pinned_frequency_hz(tracks[0].params, "vertical"))
     return out

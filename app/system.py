@@ -394,15 +394,17 @@ def build_coupled_system(
                                                initialCoordinates=[0.0] * nc, initialCoordinates_t=[0.0] * nc))
     CH = float(hertz_constant_n_per_m15)
 
-    # residual (truncated-mode) flexibility of the track at the contact, in series with Hertz;
-    # in the symmetric case the doubled track's own-load flexibility is half a rail's.
+    # residual (truncated-mode) flexibility of the track at the contact, in series with Hertz.
+    # In the symmetric case the doubled track carries F_left + F_right, i.e. each rail its own
+    # wheel's force: the rail under wheel k deflects by c F_k (exact for symmetric motion, the
+    # only motion the one-rail model represents; asymmetric cases use two rails).
     L = tracks[0].params.cyclic_length_m
 
     def c_res(x):
         out = np.zeros(2)
         if residual_flexibility:
             for k in range(2):
-                out[k] = float(tracks[wheel_track[k]].load_point_flexibility(x)) / track_scale
+                out[k] = float(tracks[wheel_track[k]].load_point_flexibility(x))
         return out
 
     cache = {"t": None, "r": None, "c": None}
@@ -505,7 +507,7 @@ def build_coupled_system(
         x = np.mod(np.atleast_1d(np.asarray(x_m, float)), L)
         if not residual_flexibility:
             return np.zeros((x.size, 2))
-        return np.column_stack([tracks[wheel_track[k]].load_point_flexibility(x) / track_scale for k in range(2)])
+        return np.column_stack([tracks[wheel_track[k]].load_point_flexibility(x) for k in range(2)])
 
     system.state["series_flexibility"] = series_flexibility
     system.state["frozen"] = frozen

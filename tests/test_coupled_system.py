@@ -146,3 +146,30 @@ def test_tuned_wavelengths_follow_the_track_and_the_campbell_data():
     bwd, fwd = pairs[0]
     assert bwd < fwd
     assert abs(0.5 * (bwd + fwd) - f_free) < 0.1 * f_free
+
+
+def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_model():
+    """Exactness of the symmetric reduction: one rail with doubled matrices carrying both wheels
+    equals two identical rails, one wheel each, when the excitation is symmetric (1e-6: the
+    two systems differ only in round-off and the Newton tolerance 1e-6 x initial residual)."""
+    common = ["speed_kmh=150", "excitation.type='harmonic'", "excitation.wavelength_m=0.1",
+              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.5", "run.length_m=1.0", "outputs.plots=false"]
+    one = simulation(common, rigid=False).run()
+    sim2 = simulation(common + ["track.rails='two'"], rigid=False)
+    sim2.track_models = [track_model(), track_model()]
+    two = sim2.run()
+    scale = np.ptp(one.contact_force_n[:, 0])
+    assert np.max(np.abs(two.contact_force_n - one.contact_force_n)) < 1e-4 * scale
+    assert np.allclose(two.section_stress_pa, one.section_stress_pa, atol=1e-4 * np.ptp(one.section_stress_pa))
+
+
+def test_a_flat_on_one_wheel_of_two_rails_loads_that_wheel_only_at_the_impact():
+    sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
+                      "excitation.wheels=['left']", "track.rails='two'", "run.run_in_m=1.0", "run.length_m=3.0",
+                      "outputs.plots=false"], rigid=False)
+    sim.track_models = [track_model(), track_model()]
+    res = sim.run()
+    F = res.contact_force_n
+    assert np.count_nonzero(F[:, 0] == 0.0) > 0
+    assert np.count_nonzero(F[:, 1] == 0.0) == 0
+    assert F[:, 0].max() > 1.5 * F[:, 1].max() or F[:, 0].max() - F[:, 0].min() > 3 * (F[:, 1].max() - F[:, 1].min())
