@@ -38,6 +38,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable, Sequence
 
+import math
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -192,27 +194,34 @@ class CyclicTrackForm:
 
     @cached_property
     def _flexibility_table(self):
-        """Periodic cubic spline of the truncated-mode own-load flexibility c(x) (m/N): period
-        one sleeper bay for uniform supports, the cyclic length otherwise. 121 points per bay
-        reproduce the direct evaluation to < 1e-4 relative (tests/test_system.py)."""
-        from scipy.interpolate import CubicSpline
-
+        """Table of the truncated-mode own-load flexibility c(x) (m/N) over one period (a sleeper
+        bay for uniform supports, the cyclic length otherwise), 1 mm apart, read by linear
+        interpolation: c(x) is smooth with kinks only at the seats, which are table points;
+        the interpolation error is ~2e-5 relative (tests/test_system.py)."""
         f = getattr(self.track, "load_point_flexibility", None)
         p = self.params
         period = p.sleeper_spacing_m if p.uniform_supports else p.cyclic_length_m
-        n = 121 if p.uniform_supports else 121 * p.n_sleepers
-        x = np.linspace(0.0, period, n)
-        if f is None:
-            c = np.zeros(n)
-        else:
-            c = np.asarray(f(x[:-1]), float)
+        n = max(int(round(period / 1e-3)), 8)
+        x = np.linspace(0.0, period, n + 1)
+        c = np.zeros(n + 1) if f is None else np.asarray(f(x[:-1]), float)
+        if c.size == n:
             c = np.append(c, c[0])
-        return period, CubicSpline(x, c, bc_type="periodic")
+        return period, n / period, c.tolist()
 
     def load_point_flexibility(self, x_m):
-        """Own-load quasi-static flexibility of the truncated rail modes at x (m/N), tabulated."""
-        period, spline = self._flexibility_table
-        return spline(np.mod(np.asarray(x_m, float), period))
+        """Own-load quasi-static flexibility of the truncated rail modes at x (m/N), tabulated;
+        scalar x gives a float (the per-step path), arrays give arrays."""
+        period, scale, table = self._flexibility_table
+        if np.ndim(x_m) == 0:
+            u = (float(x_m) % period) * scale
+            i = min(int(u), len(table) - 2)
+            w = u - i
+            return table[i] * (1.0 - w) + table[i + 1] * w
+        u = np.mod(np.asarray(x_m, float), period) * scale
+        tab = np.asarray(table)
+        i = np.minimum(u.astype(int), tab.size - 2)
+        w = u - i
+        return tab[i] * (1.0 - w) + tab[i + 1] * w
 
     def to_track_coordinates(self, q_cyc):
         """Original track coordinates q = T q_cyc."""
@@ -250,24 +259,24 @@ def _add_linear_object(mbs, node, mass, damping, stiffness, force=None) -> int:
 
 def hertz_series_force(hertz_constant: float, approach_m: float, series_flexibility_m_per_n: float) -> float:
     """Contact force F (N) of a Hertz spring F = C_H delta_H^1.5 in series with a linear
-    flexibility c (m/N) under a total approach d (m): F solves F = C_H max(d - c F, 0)^1.5.
-    g(F) = F - C_H (d - c F)^1.5 is increasing and convex-decreasing: Newton from the
-    linearised guess converges monotonically."""
-    d0 = approach_m
-    if d0 <= 0.0:
+    flexibility c (m/N) under a total approach d (m): F = C_H u^3 with u = sqrt(delta_H) the
+    positive root of  c C_H u^3 + u^2 - d = 0  (delta_H = d - c F). The cubic is convex and
+    increasing for u > 0 and u = sqrt(d) lies above the root, so Newton from there converges
+    monotonically (quadratically near the root). d <= 0 gives F = 0 (loss of contact)."""
+    d = approach_m
+    if d <= 0.0:
         return 0.0
-    CH = hertz_constant
-    c = series_flexibility_m_per_n
-    if c <= 0.0:
-        return CH * d0 ** 1.5
-    F = CH * d0 ** 1.5 / (1.0 + 1.5 * CH * c * np.sqrt(d0))
-    for _ in range(50):
-        dl = max(d0 - c * F, 0.0)
-        step = (F - CH * dl ** 1.5) / (1.0 + 1.5 * CH * np.sqrt(dl) * c)
-        F -= step
-        if abs(step) <= 1e-13 * max(F, 1.0):
+    a = series_flexibility_m_per_n * hertz_constant
+    u = math.sqrt(d)
+    if a <= 0.0:
+        return hertz_constant * d * u
+    for _ in range(60):
+        f = (a * u + 1.0) * u * u - d
+        step = f / ((3.0 * a * u + 2.0) * u)
+        u -= step
+        if step <= 1e-15 * u:
             break
-    return max(F, 0.0)
+    return hertz_constant * u * u * u
 
 
 def rigid_field_coefficients(point_modes: dict, points: dict, n_rigid: int, field_fn) -> np.ndarray:
@@ -401,11 +410,9 @@ def build_coupled_system(
     L = tracks[0].params.cyclic_length_m
 
     def c_res(x):
-        out = np.zeros(2)
-        if residual_flexibility:
-            for k in range(2):
-                out[k] = float(tracks[wheel_track[k]].load_point_flexibility(x))
-        return out
+        if not residual_flexibility:
+            return (0.0, 0.0)
+        return tuple(float(tracks[wheel_track[k]].load_point_flexibility(x)) for k in range(2))
 
     cache = {"t": None, "r": None, "c": None}
 
@@ -413,25 +420,26 @@ def build_coupled_system(
         if cache["t"] != t:
             x = x0_m + speed_m_per_s * t
             cache["t"] = t
-            cache["r"] = np.asarray(irregularities(x), float).reshape(2)
+            r = irregularities(x)
+            cache["r"] = (float(r[0]), float(r[1]))
             cache["c"] = c_res(x % L)
         return cache["r"], cache["c"]
 
     def contact_force(t, e):
         """Hertz force (N) of each wheel for wheel-minus-rail displacements e (m) at time t."""
         r, c = _geometry(t)
-        return np.array([hertz_series_force(CH, r[k] - e[k], c[k]) for k in range(2)])
+        return (hertz_series_force(CH, r[0] - e[0], c[0]), hertz_series_force(CH, r[1] - e[1], c[1]))
 
     frozen = {"static": False}
+    zeros = np.zeros(nc)
 
     def hertz_force(mbs_, t, item, q, q_t):
         if frozen["static"]:  # the static solver's "time" is a load parameter: hold x_c = x_0
             t = 0.0
         F = contact_force(t, (q[0], q[1]))
-        out = [0.0] * nc
-        out[0] = F[0]
-        out[1] = F[1]
-        return out
+        zeros[0] = F[0]
+        zeros[1] = F[1]
+        return zeros
 
     def hertz_jacobian(mbs_, t, item, q, q_t, f_ode2, f_ode2_t):
         # LHS derivative of -F_k w.r.t. e_k: dF/d(delta) = k_H / (1 + c k_H), k_H = 1.5 C_H sqrt(delta_H)
