@@ -11,6 +11,8 @@ everything is SI.
     [wheelset]
     model = "flexible"                # "flexible" (Eulerian modal) | "rigid" (the 6 rigid modes)
     n_modes = 100                     # free-free modes kept (degenerate pairs kept whole)
+    residual_modes = 200              # modes n_modes.. residual_modes enter as the quasi-static
+                                      # flexibility at the contacts (static correction); 0 = off
     damping_ratio = 0.01              # modal damping of the flexible modes
     [wheelset.geometry]               # fe_import.geometry.WheelsetGeometry fields (m)
 
@@ -66,7 +68,7 @@ EXCITATION_TYPES = ("none", "harmonic", "random", "wheelflat", "raildip", "out_o
 #: allowed keys of each table (tables handed to other modules' from_dict are checked there)
 TOP_KEYS = {"name", "description", "speed_kmh", "wheelset", "vehicle", "track", "contact",
             "excitation", "run", "solver", "outputs"}
-WHEELSET_KEYS = {"model", "n_modes", "damping_ratio", "geometry", "element_size_m"}
+WHEELSET_KEYS = {"model", "n_modes", "residual_modes", "damping_ratio", "geometry", "element_size_m"}
 VEHICLE_KEYS = {"axle_load_n", "gravity_m_per_s2", "suspension"}
 RUN_KEYS = {"run_in_m", "length_m", "x0_m"}
 OUTPUT_KEYS = {"plots", "material_point_angle_deg", "save_modal_coordinates"}
@@ -263,6 +265,9 @@ def normalise(data: dict) -> dict:
         raise CaseError(f"wheelset.model = {w['model']!r}: must be 'flexible' or 'rigid'")
     if isinstance(w["n_modes"], bool) or not isinstance(w["n_modes"], int) or w["n_modes"] < 6:
         raise CaseError(f"wheelset.n_modes = {w['n_modes']!r}: must be an integer >= 6 (the 6 rigid modes)")
+    rm = w.get("residual_modes", 2 * w["n_modes"])
+    if isinstance(rm, bool) or not isinstance(rm, int) or (rm != 0 and rm < w["n_modes"]):
+        raise CaseError(f"wheelset.residual_modes = {rm!r}: must be 0 (off) or an integer >= wheelset.n_modes")
     z = _positive(w["damping_ratio"], "wheelset.damping_ratio", allow_zero=True)
     if z >= 1:
         raise CaseError(f"wheelset.damping_ratio = {z}: must be in [0, 1)")

@@ -49,6 +49,28 @@ def eulerian_frequencies_hz(model, omega_rad_per_s: float, n_max: int | None = N
     return f, vec[:n, keep][:, order]
 
 
+def modes_with_whole_pairs(model, n_modes: int) -> int:
+    """The smallest count >= n_modes of leading modes that keeps every degenerate pair whole."""
+    k = min(int(n_modes), model.n_modes)
+    partner = getattr(model, "partner", None)
+    while partner is not None and k < model.n_modes and 0 <= int(partner[k - 1]) >= k:
+        k += 1
+    return k
+
+
+def contact_residual_flexibility(model, n_keep: int):
+    """(left, right) vertical static flexibility (m/N) of the flexible modes n_keep.. at the
+    contact points: sum_i phi_i,z^2 / omega_i^2 (the truncated modes responding quasi-statically;
+    the left-right cross term is ~0.2 % of it and neglected)."""
+    om = 2 * np.pi * np.asarray(model.frequencies_hz, float)
+    sel = np.arange(max(n_keep, model.n_rigid), model.n_modes)
+    out = []
+    for side in ("left", "right"):
+        z = np.asarray(model.point_modes[f"contact_{side}"], float)[2, sel]
+        out.append(float(np.sum(z ** 2 / om[sel] ** 2)))
+    return tuple(out)
+
+
 def resolve_tuning(case, wheelset_model, wheel_radius_m: float):
     """Replace ``excitation.tuned_to`` by the wavelength V / f of the target frequency at the case
     speed (Campbell data of the wheelset, or the track's pinned-pinned frequency); the returned
@@ -79,22 +101,43 @@ class Simulation:
 
     # ------------------------------------------------------------------ models
     @cached_property
-    def wheelset(self):
+    def _wheelset_and_residual(self):
+        """(kept model, residual flexibility at the contacts). With ``wheelset.residual_modes`` =
+        N > n_modes (default 2 n_modes), the model is built with N modes; the first n_modes
+        (pairs whole) are kept and the others enter as their quasi-static flexibility at each
+        contact point, sum_i phi_i,z(contact)^2 / omega_i^2, in series with the Hertz spring:
+        the static correction of the contact receptance (the contact force converges slowly
+        with the mode count otherwise; see benchmarks/README.md)."""
         t0 = time.perf_counter()
+        w = self.case.data["wheelset"]
+        n_keep = int(w["n_modes"])
+        n_res = int(w.get("residual_modes", 2 * n_keep))
         model = self.wheelset_model
         if model is None:
             from fe_import.analysis import build_modal_model
 
-            w = self.case.data["wheelset"]
-            kw = {"n_modes": int(w["n_modes"]), "flexible_damping_ratio": float(w["damping_ratio"]),
+            kw = {"n_modes": max(n_keep, n_res), "flexible_damping_ratio": float(w["damping_ratio"]),
                   "progress": self.progress}
             if "element_size_m" in w:
                 kw["element_size_m"] = float(w["element_size_m"])
             model = build_modal_model(self.case.wheelset_geometry(), **kw)
+        residual = (0.0, 0.0)
         if self.case.wheelset_model == "rigid":
             model = model.rigid()
+        elif model.n_modes > n_keep:
+            keep = modes_with_whole_pairs(model, n_keep)
+            residual = contact_residual_flexibility(model, keep)
+            model = model.subset(range(keep))
         self.timings["wheelset_s"] = time.perf_counter() - t0
-        return model
+        return model, residual
+
+    @property
+    def wheelset(self):
+        return self._wheelset_and_residual[0]
+
+    @property
+    def wheel_residual_flexibility_m_per_n(self):
+        return self._wheelset_and_residual[1]
 
     @cached_property
     def tracks(self):
@@ -131,7 +174,8 @@ class Simulation:
             speed_m_per_s=c.speed_m_per_s, axle_load_n=float(c.data["vehicle"]["axle_load_n"]),
             suspension=c.suspension(), integrator=c.integrator(), symmetric=c.symmetric,
             x0_m=float(c.run["x0_m"]), wheel_radius_m=self.contact.wheel_rolling_radius_m,
-            gravity_m_per_s2=float(c.data["vehicle"]["gravity_m_per_s2"]))
+            gravity_m_per_s2=float(c.data["vehicle"]["gravity_m_per_s2"]),
+            wheel_residual_flexibility_m_per_n=self.wheel_residual_flexibility_m_per_n)
         self.timings["build_s"] = time.perf_counter() - t0
         return system
 
@@ -195,6 +239,7 @@ class Simulation:
             "solver": hist.solver_statistics,
             "time_step_s": c.integrator().time_step_s,
             "n_wheelset_modes": model.n_modes,
+            "wheel_residual_flexibility_m_per_n": list(self.wheel_residual_flexibility_m_per_n),
             "n_track_coordinates": [tr.n_coordinates for tr in self.tracks],
             "excitation": exc.description,
             "resonances_hz": _resonances(model, omega, self.tracks),

@@ -313,6 +313,7 @@ def build_coupled_system(
     wheel_radius_m: float = 0.46,
     gravity_m_per_s2: float = 9.81,
     residual_flexibility: bool = True,
+    wheel_residual_flexibility_m_per_n=(0.0, 0.0),
 ) -> CoupledSystem:
     """Assemble the coupled Exudyn system (see the module docstring for the equations).
 
@@ -324,6 +325,11 @@ def build_coupled_system(
         the rail surface / lowers the wheel centre path: it increases compression).
     speed_m_per_s: V > 0; the wheelset spins at Omega = V / wheel_radius_m.
     axle_load_n: total vertical load of the wheelset on the rails (wheelset weight included).
+    residual_flexibility: add the track's truncated-mode flexibility under the contact in series
+        with the Hertz spring.
+    wheel_residual_flexibility_m_per_n: (left, right) quasi-static vertical flexibility of the
+        wheelset modes left out of the model at each contact point (m/N), also in series (the
+        static correction of the wheel at the load point; see Simulation.wheelset).
     """
     if speed_m_per_s < 0:
         raise ValueError(f"speed_m_per_s = {speed_m_per_s}: must be >= 0")
@@ -409,10 +415,12 @@ def build_coupled_system(
     # only motion the one-rail model represents; asymmetric cases use two rails).
     L = tracks[0].params.cyclic_length_m
 
+    cw = tuple(float(v) for v in wheel_residual_flexibility_m_per_n)
+
     def c_res(x):
         if not residual_flexibility:
-            return (0.0, 0.0)
-        return tuple(float(tracks[wheel_track[k]].load_point_flexibility(x)) for k in range(2))
+            return cw
+        return tuple(float(tracks[wheel_track[k]].load_point_flexibility(x)) + cw[k] for k in range(2))
 
     cache = {"t": None, "r": None, "c": None}
 
@@ -514,8 +522,8 @@ def build_coupled_system(
         """(n, 2) series flexibility of each contact at positions x (m/N)."""
         x = np.mod(np.atleast_1d(np.asarray(x_m, float)), L)
         if not residual_flexibility:
-            return np.zeros((x.size, 2))
-        return np.column_stack([tracks[wheel_track[k]].load_point_flexibility(x) for k in range(2)])
+            return np.tile(np.asarray(cw), (x.size, 1))
+        return np.column_stack([tracks[wheel_track[k]].load_point_flexibility(x) + cw[k] for k in range(2)])
 
     system.state["series_flexibility"] = series_flexibility
     system.state["frozen"] = frozen

@@ -8,10 +8,12 @@ import numpy as np
 
 @functools.lru_cache(maxsize=None)
 def wheelset_model():
-    """The default flexible wheelset (100 modes), shared with the wheelset tests."""
-    from wheelset_support import default_model_and_ops
+    """The default wheelset built with 200 modes: the simulations keep the first 100 and use the
+    others as the contact's residual flexibility (the default static correction)."""
+    from fe_import.geometry import WheelsetGeometry
+    from fe_import.modes import assemble_modal_model
 
-    return default_model_and_ops()[0]
+    return assemble_modal_model(WheelsetGeometry(), 200)[0]
 
 
 @functools.lru_cache(maxsize=None)

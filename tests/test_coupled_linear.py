@@ -9,7 +9,8 @@ with k_H = 1.5 C_H^(2/3) Q^(1/3) the linearised Hertz stiffness at the static lo
 the rail point receptance at the contact position (the same rail for both wheels: symmetric
 case) and H the wheelset's receptance between the two contact points (both wheels loaded in
 phase). The test builds H and alpha_rail here, by direct complex solves of the model matrices
-(Eulerian terms, suspension, the held spin; track M, C, K with the residual flexibility),
+(Eulerian terms, suspension, the held spin, the residual flexibility of the wheelset modes
+left out; track M, C, K with its residual flexibility),
 independently of the Exudyn system builder, the constraints and the time integration.
 
 The moving contact sees a receptance that varies along the sleeper bay; the time-domain
@@ -71,11 +72,13 @@ def rail_receptance(track, x_m, f_hz):
     return row @ np.linalg.solve(Z, row) + track.load_point_flexibility(np.atleast_1d(x_m))[0]
 
 
-def frequency_domain_amplitudes(model, track, speed, f_hz, hertz_constant, q_static, positions):
+def frequency_domain_amplitudes(model, track, speed, f_hz, hertz_constant, q_static, positions,
+                                wheel_residual=(0.0, 0.0)):
     from app.system import SuspensionParameters
 
     R0 = 0.46
     H = wheel_receptance(model, speed / R0, f_hz, SuspensionParameters())
+    H = H + np.diag(wheel_residual)  # static correction of the modes left out (quasi-static)
     kh = 1.5 * hertz_constant ** (2 / 3) * q_static ** (1 / 3)
     r_amp = DEPTH_PP_M / 2
     return np.array([abs(r_amp / (1 / kh + rail_receptance(track, x, f_hz) + H[0, 0] + H[0, 1])) for x in positions])
@@ -98,7 +101,9 @@ def test_harmonic_force_amplitude_matches_frequency_domain_model(rigid):
     track = track_model()
     positions = np.linspace(0.0, 0.6, 13)[:-1]
     F_fd = frequency_domain_amplitudes(model, track, V, f, sim.contact.hertz_constant_n_per_m1_5,
-                                       float(res.q_static_n[0]), positions)
+                                       float(res.q_static_n[0]), positions, sim.wheel_residual_flexibility_m_per_n)
+    if not rigid:
+        assert sim.wheel_residual_flexibility_m_per_n[0] > 0.0
     mean_fd = F_fd.mean()
     # 10 %: the tolerance for a stationary linear model of a moving, parametrically
     # excited contact (see the module docstring for what the remainder is)
