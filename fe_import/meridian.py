@@ -32,6 +32,11 @@ class MeridianMesh:
     mesh: object  # skfem.MeshQuad1, p[0] = r (m), p[1] = y (m)
     material_index: np.ndarray
     materials: tuple
+    #: optional: part of each element (index into part_names, e.g. "axle", "wheel", "disc")
+    part_index: np.ndarray = None
+    part_names: tuple = ()
+    #: target element size the mesh was built with (m), 0 if unknown (imported)
+    element_size_m: float = 0.0
 
 
 #: default target element size of the meridian mesh (m); see tests/test_wheelset_convergence
@@ -69,11 +74,14 @@ def build_meridian_mesh(geometry, element_size_m: float = DEFAULT_ELEMENT_SIZE_M
     yc = 0.5 * (yl[:-1] + yl[1:])
     R, Y = np.meshgrid(rc, yc, indexing="ij")  # cell centres (nr-1, ny-1)
     mat = -np.ones(R.shape, dtype=int)
+    part_names = ("axle", "wheel", "disc")
+    part = -np.ones(R.shape, dtype=int)
     for b in blocks:
         inside = (R > b.r0) & (R < b.r1) & (Y > b.y0) & (Y < b.y1)
         if np.any(inside & (mat >= 0)):
             raise ValueError(f"block {b.name} overlaps another block")
         mat[inside] = b.material
+        part[inside] = 0 if b.name.startswith("axle") else (1 if b.name.startswith("wheel") else 2)
     i, j = np.nonzero(mat >= 0)
     nid = lambda ii, jj: ii * ny + jj  # node index in the full grid
     t = np.array([nid(i, j), nid(i + 1, j), nid(i + 1, j + 1), nid(i, j + 1)])  # counter-clockwise in (r, y)
@@ -81,4 +89,6 @@ def build_meridian_mesh(geometry, element_size_m: float = DEFAULT_ELEMENT_SIZE_M
     t_new = t_new.reshape(t.shape)
     P = np.array(np.meshgrid(rl, yl, indexing="ij")).reshape(2, -1)[:, used]
     mesh = MeshQuad1(np.ascontiguousarray(P), np.ascontiguousarray(t_new))
-    return MeridianMesh(mesh=mesh, material_index=mat[i, j].copy(), materials=geometry.materials())
+    return MeridianMesh(mesh=mesh, material_index=mat[i, j].copy(), materials=geometry.materials(),
+                        part_index=part[i, j].copy(), part_names=part_names,
+                        element_size_m=float(element_size_m))

@@ -91,6 +91,71 @@ class WheelsetModalModel:
     sections: tuple
     static_correction: int = 0
     metadata: dict = field(default_factory=dict)
+    #: (n,) 0 = cos ("c") class, 1 = sin ("s") class of each mode's harmonic (n = 0 modes: 0);
+    #: a mode of class c and harmonic n varies as u_r, u_y ~ cos n theta, u_theta ~ sin n theta
+    harmonic_class: np.ndarray = None
+    #: (n,) index of the cos/sin partner of each mode with the same frequency, -1 for n = 0
+    partner: np.ndarray = None
+    #: optional meridian shapes for plots: {"p": (2, nv) vertex (r, y), "t": (4, ne) quads,
+    #: "modes": (k,) mode indices, "shapes": (k, 3, nv) (U_r, U_y, U_theta) amplitudes at vertices}
+    meridian_shapes: dict = None
+
+    # ------------------------------------------------------------------ save / load (no pickle)
+    _ARRAYS = ("frequencies_hz", "nodal_diameters", "inertia_kg_m2", "gyroscopic_per_omega",
+               "convective_stiffness_per_omega2", "geometric_stiffness_per_omega2",
+               "centrifugal_force_per_omega2", "damping_ratio", "harmonic_class", "partner")
+
+    def to_arrays(self) -> tuple:
+        """(dict of numpy arrays, JSON-able header) describing the whole model."""
+        arrays = {}
+        for k in self._ARRAYS:
+            v = getattr(self, k)
+            if v is not None:
+                arrays[k] = np.asarray(v)
+        names = sorted(self.point_modes)
+        for nm in names:
+            arrays[f"point_modes/{nm}"] = np.asarray(self.point_modes[nm])
+            arrays[f"points_m/{nm}"] = np.asarray(self.points_m[nm])
+        secs = []
+        for i, s in enumerate(self.sections):
+            arrays[f"section{i}/angles_rad"] = np.asarray(s.angles_rad)
+            arrays[f"section{i}/points_m"] = np.asarray(s.points_m)
+            arrays[f"section{i}/stress_modes_pa"] = np.asarray(s.stress_modes_pa)
+            secs.append({"name": s.name, "y_m": s.y_m, "radius_m": s.radius_m})
+        if self.meridian_shapes:
+            for k, v in self.meridian_shapes.items():
+                arrays[f"meridian_shapes/{k}"] = np.asarray(v)
+        header = {"mode_types": list(self.mode_types), "n_rigid": int(self.n_rigid), "mass_kg": float(self.mass_kg),
+                  "static_correction": int(self.static_correction), "metadata": self.metadata,
+                  "point_names": names, "sections": secs}
+        return arrays, header
+
+    @classmethod
+    def from_arrays(cls, arrays: dict, header: dict) -> "WheelsetModalModel":
+        kw = {k: arrays[k] for k in cls._ARRAYS if k in arrays}
+        names = header["point_names"]
+        secs = tuple(StressSection(name=s["name"], y_m=s["y_m"], radius_m=s["radius_m"],
+                                   angles_rad=arrays[f"section{i}/angles_rad"], points_m=arrays[f"section{i}/points_m"],
+                                   stress_modes_pa=arrays[f"section{i}/stress_modes_pa"])
+                     for i, s in enumerate(header["sections"]))
+        shapes = {k.split("/", 1)[1]: v for k, v in arrays.items() if k.startswith("meridian_shapes/")} or None
+        return cls(mode_types=tuple(header["mode_types"]), n_rigid=int(header["n_rigid"]),
+                   mass_kg=float(header["mass_kg"]), point_modes={n: arrays[f"point_modes/{n}"] for n in names},
+                   points_m={n: arrays[f"points_m/{n}"] for n in names}, sections=secs,
+                   static_correction=int(header["static_correction"]), metadata=header["metadata"],
+                   meridian_shapes=shapes, **kw)
+
+    def save(self, path) -> None:
+        """Write to ``path`` (.npz; arrays plus a JSON header; loadable without pickle)."""
+        from fe_import.cache import write_npz_atomic
+        arrays, header = self.to_arrays()
+        write_npz_atomic(path, arrays, header)
+
+    @classmethod
+    def load(cls, path) -> "WheelsetModalModel":
+        from fe_import.cache import read_npz
+        arrays, header = read_npz(path)
+        return cls.from_arrays(arrays, header)
 
     @property
     def n_modes(self) -> int:
