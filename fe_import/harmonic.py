@@ -93,24 +93,24 @@ def _stress_energy(ea, eb, lam, mu):
 
 def strain_a(u, r):
     g = u.grad
-    v = u.value
+    v = u
     z = 0.0 * r
     return [g[R][0], v[R] / r, g[Y][1], g[R][1] + g[Y][0], g[T][0] - v[T] / r, g[T][1] + z]
 
 
 def strain_b(u, r):
-    v = u.value
+    v = u
     z = 0.0 * r
     return [z, v[T] / r, z, z, -v[R] / r, -v[Y] / r]
 
 
 def _h_a(u, r):
-    v = u.value
+    v = u
     return [-v[T] / r, v[R] / r, 0.0 * r]
 
 
 def _h_b(u, r):
-    v = u.value
+    v = u
     return [-v[R] / r, v[T] / r, -v[Y] / r]
 
 
@@ -225,22 +225,22 @@ def assemble_harmonic_operators(meridian: MeridianMesh, with_prestress: bool = T
     @BilinearForm
     def mass(u, v, w):
         r = w.x[0]
-        return w.rho * (u.value[0] * v.value[0] + u.value[1] * v.value[1] + u.value[2] * v.value[2]) * r
+        return w.rho * (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) * r
 
     @BilinearForm
     def mass_q(u, v, w):
         r = w.x[0]
-        return w.rho * (u.value[R] * v.value[T] + u.value[T] * v.value[R]) * r
+        return w.rho * (u[R] * v[T] + u[T] * v[R]) * r
 
     @BilinearForm
     def mass_e(u, v, w):
         r = w.x[0]
-        return w.rho * (u.value[R] * v.value[R] + u.value[T] * v.value[T]) * r
+        return w.rho * (u[R] * v[R] + u[T] * v[T]) * r
 
     @BilinearForm
     def coriolis0(u, v, w):  # v = test (row A), u = trial (column B): A_t B_r - A_r B_t
         r = w.x[0]
-        return w.rho * (v.value[T] * u.value[R] - v.value[R] * u.value[T]) * r
+        return w.rho * (v[T] * u[R] - v[R] * u[T]) * r
 
     @BilinearForm
     def k_aa(u, v, w):
@@ -260,7 +260,7 @@ def assemble_harmonic_operators(meridian: MeridianMesh, with_prestress: bool = T
     @LinearForm
     def centrifugal(v, w):
         r = w.x[0]
-        return theta_weight(0) * w.rho * r * v.value[R] * r
+        return theta_weight(0) * w.rho * r * v[R] * r
 
     steps = [("M", mass), ("MQ", mass_q), ("ME", mass_e), ("V0", coriolis0), ("Kaa", k_aa), ("Kab", k_ab),
              ("Kbb", k_bb)]
@@ -292,7 +292,7 @@ def meridian_stress(ops: HarmonicOperators, U: np.ndarray, n: int, fields=None):
     b = ops.basis
     f = fields if fields is not None else _element_fields(ops.meridian, b)
     u = b.interpolate(U)
-    r = b.global_coordinates().value[0]
+    r = np.asarray(b.global_coordinates())[0]
     eps = [a + n * bb for a, bb in zip(strain_a(u, r), strain_b(u, r))]
     tr = eps[0] + eps[1] + eps[2]
     lam, mu = f["lam"], f["mu"]
@@ -311,7 +311,7 @@ def _centrifugal_prestress(ops: HarmonicOperators, f):
     # only U_r, U_y are loaded (c has no theta part); hold one axial dof (the load has no axial
     # resultant, so the reaction there is zero and sigma0 is that of the free body).
     keep = np.zeros(b.N, dtype=bool)
-    keep[T0.indices] = True  # dofs allowed by the axis conditions
+    keep[np.flatnonzero(T0.getnnz(axis=1))] = True  # dofs allowed by the axis conditions
     keep &= comp != T
     y_dofs = np.flatnonzero(keep & (comp == Y))
     keep[y_dofs[0]] = False
@@ -411,7 +411,7 @@ def point_evaluator(ops: HarmonicOperators, r: float, y: float, inward: float = 
     grd = np.zeros((3, 2, nloc))
     for i in range(nloc):
         phi = pb.basis[i][0]
-        val[:, i] = phi.value[:, 0, 0]
+        val[:, i] = np.asarray(phi)[:, 0, 0]
         grd[:, :, i] = phi.grad[:, :, 0, 0]
     return PointEvaluator(r=float(r), y=float(y), element=e, dofs=pb.element_dofs[:, 0].copy(), value=val,
                           grad=grd)

@@ -121,7 +121,7 @@ def _part_mass_matrices(ops: HarmonicOperators):
 
     @BilinearForm
     def mass(u, v, w):
-        return w.rho * (u.value[0] * v.value[0] + u.value[1] * v.value[1] + u.value[2] * v.value[2]) * w.x[0]
+        return w.rho * (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) * w.x[0]
 
     out = {}
     if mer.part_index is None:
