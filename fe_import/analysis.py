@@ -308,8 +308,12 @@ def modes_command(args) -> int:
     }
     if getattr(args, "export_mesh", None):
         mer = build_meridian_mesh(geometry, h)
-        from fe_import.solid3d import export_solid_mesh  # 3-D path (other branch); imported lazily
-        info = export_solid_mesh(mer, args.export_mesh, None)
+        try:
+            from fe_import.solid3d import export_solid_mesh  # 3-D path (other engineer); imported lazily
+        except ImportError as exc:
+            raise RuntimeError("--export-mesh needs fe_import.solid3d.export_solid_mesh (the 3-D wheelset "
+                               f"path), which is not available: {exc}") from exc
+        info = export_solid_mesh(mer, args.export_mesh, getattr(args, "n_sectors", None))
         result["exported_mesh"] = {"path": str(args.export_mesh), "info": info if isinstance(info, (dict, str)) else None,
                                    "material_index_note": "cell data 'material' indexes 'materials'"}
     (out / "modes.json").write_text(json.dumps(result, indent=1, default=_json_default))
