@@ -397,7 +397,11 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
     tm = {}
     h = DEFAULT_ELEMENT_SIZE_M if element_size_m is None else element_size_m
     t0 = time.perf_counter()
+    bar = progress("meshing", 1) if progress else None
     mer = build_meridian_mesh(geometry, h)
+    if bar is not None:
+        bar.update(1)
+        bar.close()
     tm["mesh_s"] = time.perf_counter() - t0
     bar = progress("assembly", 8) if progress else None
     ops = assemble_harmonic_operators(mer, progress=bar)
@@ -425,6 +429,7 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
     secs = tuple(st.stress_section(ms, name, y, geometry.axle_radius_at(y), n_section_points)
                  for name, y in sections)
     tm["stress_modes_s"] = time.perf_counter() - t0
+    bar = progress("static stress (full FE)", 1) if progress else None
     mass, inertia, yc = rigid_body_properties(ops)
     # static stress: full FE vs modal (flexible modes, point loads; gravity loads only rigid modes)
     t0 = time.perf_counter()
@@ -445,6 +450,9 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
         static[sec.name] = {"full_fe_amplitude_mpa": st.rotating_bending_amplitude(s_fe) / 1e6,
                             "modal_amplitude_mpa": st.rotating_bending_amplitude(s_modal) / 1e6}
     tm["static_stress_s"] = time.perf_counter() - t0
+    if bar is not None:
+        bar.update(1)
+        bar.close()
     damping = np.where(flexmask, flexible_damping_ratio, 0.0)
     # meridian vertex shapes of the first flexible modes (c class) for plots
     mesh = mer.mesh
