@@ -54,6 +54,14 @@ With the displacement gradient H_ki (component k, direction i) in the cylindrica
     row k = y:     (U_y,r, U_y,y),                 h_y = -n U_y / r
     K_g,n = w_n int [sum_k g_k^T S g_k' + sigma0_tt h_k h_k'] r dr dy,  S = [[s_rr, s_ry], [s_ry, s_yy]].
 
+Why K_g is added (it is not listed in the publication of the Eulerian method): without it the
+linearised rigid modes see the centrifugal terms Omega^2 (A - C) with nothing to balance them, so
+the spin rotation gets s = +-Omega and the rigid tilts grow exponentially (spurious). The
+centrifugal pre-stress makes the linearisation consistent: for the spin mode the virial theorem
+int (s_rr + s_tt) dV = Omega^2 I_p makes Phi^T K_g Phi cancel Phi^T (A - C) Phi exactly, and the
+6 rigid modes then behave as a free symmetric top (spin at 0, nutation at Omega I_p / I_t); both
+facts are checked in tests/test_wheelset_eulerian.py, with a companion check without K_g.
+
 Axis conditions (regularity of a smooth Cartesian field at r = 0, imposed on every axis dof):
     n = 0: U_r = U_t = 0;  n = 1: U_y = 0, U_t = -U_r (the axis moves as a rigid transverse
     translation);  n >= 2: U_r = U_y = U_t = 0.
