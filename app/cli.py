@@ -17,6 +17,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--modes", type=int, default=None, help="number of modes kept (default 100)")
     p.add_argument("--speed-max", type=float, default=350.0, help="Campbell diagram top speed (km/h)")
     p.add_argument("--export-mesh", default=None, help="also write the 3-D solid mesh (meshio format by extension)")
+    p.add_argument("--n-sectors", type=int, default=None, help="sectors of the exported revolved mesh (default 24)")
     p.add_argument("--out", required=True, help="output directory")
 
     p = sub.add_parser("track", help="cyclic track model: track.json and receptance plot")

@@ -307,14 +307,14 @@ def modes_command(args) -> int:
         "metadata": model.metadata,
     }
     if getattr(args, "export_mesh", None):
+        from fe_import.mesh_io import DEFAULT_EXPORT_SECTORS, export_solid_mesh
+
         mer = build_meridian_mesh(geometry, h)
-        try:
-            from fe_import.solid3d import export_solid_mesh  # 3-D path (other engineer); imported lazily
-        except ImportError as exc:
-            raise RuntimeError("--export-mesh needs fe_import.solid3d.export_solid_mesh (the 3-D wheelset "
-                               f"path), which is not available: {exc}") from exc
-        info = export_solid_mesh(mer, args.export_mesh, getattr(args, "n_sectors", None))
-        result["exported_mesh"] = {"path": str(args.export_mesh), "info": info if isinstance(info, (dict, str)) else None,
+        n_sectors = getattr(args, "n_sectors", None) or DEFAULT_EXPORT_SECTORS
+        mesh3d = export_solid_mesh(mer, args.export_mesh, n_sectors)
+        result["exported_mesh"] = {"path": str(args.export_mesh), "n_sectors": int(n_sectors),
+                                   "n_points": int(len(mesh3d.points)),
+                                   "cell_types": sorted({c.type for c in mesh3d.cells}),
                                    "material_index_note": "cell data 'material' indexes 'materials'"}
     (out / "modes.json").write_text(json.dumps(result, indent=1, default=_json_default))
     print(f"wrote {out / 'modes.json'}, {out / 'campbell.png'} and {len(shapes)} mode-shape plots")
