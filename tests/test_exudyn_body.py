@@ -201,7 +201,7 @@ def test_plain_generic_object_and_ffrf_body_give_same_response(model_ms, body_me
         ss.timeIntegration.numberOfSteps = 200
         ss.timeIntegration.endTime = 0.02
         ss.timeIntegration.verboseMode = 0
-        ss.solutionSettings.writeSolutionToFile = False
+        ss.solution.file.write = False
         mbs.SolveDynamic(ss)
         out.append(np.array(mbs.systemData.GetODE2Coordinates()[mbs.GetNodeODE2Index(body.modal_node):][:model.n_modes]))
     a, b = out
