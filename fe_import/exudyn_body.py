@@ -338,3 +338,24 @@ def add_plain_modal_object(mbs, model, omega_rad_per_s: float = 0.0, with_dampin
                                           stiffnessMatrix=_matrix_container(K), dampingMatrix=_matrix_container(D),
                                           forceVector=list(f), jacobianUserFunction=_empty_jacobian(m)))
     return ModalBody(rigid_node=-1, modal_node=node, object=obj, n_modes=m, cms=None, kind="generic")
+
+
+def add_wheelset_body(mbs, model, omega_rad_per_s: float, form: str = "generic", cms=None,
+                      with_damping: bool = True) -> ModalBody:
+    """The wheelset's Eulerian modal equations in ``mbs`` at spin ``omega_rad_per_s`` (rad/s).
+
+    form = "generic" (recommended for the coupled model: one ObjectGenericODE2, 0.24 ms per step
+    for 101 modes, benchmarks/solid3d.md) or "ffrf" (held ObjectFFRFreducedOrder from ``cms`` =
+    ffrf_interface(model, build_body_mesh(modeset)) + add_eulerian_terms; 11.6 ms per step, the
+    same response to 1e-14). Couple loads through ``body.modal_node`` (coordinates q) and the
+    model's point_modes rows, exactly as for the generic form.
+    """
+    if form == "generic":
+        return add_plain_modal_object(mbs, model, omega_rad_per_s, with_damping=with_damping)
+    if form == "ffrf":
+        if cms is None:
+            raise ExudynBodyError("form = 'ffrf' needs cms = ffrf_interface(model, build_body_mesh(modeset))")
+        body = add_modal_body(mbs, model, cms, hold_frame=True, with_damping=with_damping)
+        add_eulerian_terms(mbs, body, model, omega_rad_per_s)
+        return body
+    raise ExudynBodyError(f"form = {form!r}: allowed 'generic' or 'ffrf'")

@@ -191,11 +191,7 @@ def test_plain_generic_object_and_ffrf_body_give_same_response(model_ms, body_me
     out = []
     for kind in ("ffrf", "generic"):
         SC, mbs = _system()
-        if kind == "ffrf":
-            body = eb.add_modal_body(mbs, model, cms, with_damping=True)
-            eb.add_eulerian_terms(mbs, body, model, om)
-        else:
-            body = eb.add_plain_modal_object(mbs, model, om, with_damping=True)
+        body = eb.add_wheelset_body(mbs, model, om, form=kind, cms=cms if kind == "ffrf" else None)
         mbs.Assemble()
         ss = exu.SimulationSettings()
         ss.timeIntegration.numberOfSteps = 200
