@@ -179,8 +179,9 @@ class BodyMesh:
 
 def build_body_mesh(modeset, geometry=None, element_size_m: float = DEFAULT_BODY_ELEMENT_SIZE_M,
                     n_sectors: int = DEFAULT_BODY_SECTORS) -> BodyMesh:
-    """Coarse revolved mesh of ``geometry`` (default: the modeset's meridian geometry is not stored,
-    so WheelsetGeometry() unless given), its consistent mass matrix and the sampled mode basis."""
+    """Coarse revolved mesh of ``geometry`` (the ModeSet does not store its geometry: default
+    WheelsetGeometry(); a geometry whose mass differs by > 1 % from the modes' meridian is
+    rejected), its consistent mass matrix and the sampled mode basis."""
     from fe_import.geometry import WheelsetGeometry
     from fe_import.meridian import build_meridian_mesh
 
@@ -193,6 +194,11 @@ def build_body_mesh(modeset, geometry=None, element_size_m: float = DEFAULT_BODY
     mesh = solid3d.revolve_meridian(mer, int(n_sectors))
     Ms = consistent_mass_matrix(mesh, mer.materials)
     M = sp.kron(Ms, sp.identity(3), format="csr")
+    from fe_import.modes import rigid_body_properties
+    mass_fine = rigid_body_properties(modeset.ops)[0]
+    if abs(Ms.sum() / mass_fine - 1) > 1e-2:
+        raise ExudynBodyError(f"geometry: the body mesh has mass {Ms.sum():.1f} kg, the modes' meridian "
+                              f"{mass_fine:.1f} kg; pass the geometry the model was built with")
     Psi = node_mode_shapes(modeset, mesh.points, mer)
     return BodyMesh(mesh=mesh, meridian=mer, mass_matrix=M, mode_basis=Psi, element_size_m=float(element_size_m),
                     n_sectors=int(n_sectors))

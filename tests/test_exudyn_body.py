@@ -209,6 +209,10 @@ def test_bad_input_errors(model_ms, body_mesh, cms):
     model, ms = model_ms
     with pytest.raises(eb.ExudynBodyError, match="n_sectors"):
         eb.build_body_mesh(ms, n_sectors=0)
+    from fe_import.geometry import WheelsetGeometry
+    other = WheelsetGeometry.from_dict({**WheelsetGeometry().to_dict(), "disc_ring_width_m": 0.20})
+    with pytest.raises(eb.ExudynBodyError, match="geometry"):
+        eb.build_body_mesh(ms, geometry=other, n_sectors=3)
     with pytest.raises(eb.ExudynBodyError, match="element_size_m"):
         eb.build_body_mesh(ms, element_size_m=-1.0)
     with pytest.raises(eb.ExudynBodyError, match="omega_rad_per_s"):

@@ -116,3 +116,26 @@ def test_default_wheelset_first_30_flexible_frequencies_vs_calculix(tmp_path):
     assert np.abs(rel).max() < 0.01, rel
     # the nodal diameters agree mode by mode (as multisets: near-coincident modes may swap)
     assert sorted(n_c[nr:n_cmp]) == sorted(np.asarray(model.nodal_diameters)[np.argsort(model.frequencies_hz)][nr:n_cmp])
+
+
+@pytest.mark.slow
+def test_circumferential_convergence_of_the_sector_count():
+    """n = 2, 3 modes of ccx cyclic runs on the coarse 0.03 m meridian at N = 12, 24, 48 sectors.
+    hex20 interpolates the circumferential field quadratically, so the error falls as N^-4
+    (measured 2.66 % -> 0.21 % for n = 3): the changes must fall by >= 8x per doubling (rate >= 3)
+    and the 24 -> 48 change must stay < 0.3 %, which bounds the N = 48 error used in the
+    acceptance test by ~0.3 % / 15 = 0.02 %."""
+    _ccx()
+    from fe_import.geometry import WheelsetGeometry
+    from fe_import.meridian import build_meridian_mesh
+
+    mer = build_meridian_mesh(WheelsetGeometry(), 0.03)
+    f = {}
+    for N in (12, 24, 48):
+        res = cc.run_cyclic_frequency_analysis(mer, N, 6, 2, 3, timeout_s=600)
+        f[N] = np.concatenate([res.frequencies_hz[2][:4], res.frequencies_hz[3][:4]])
+    d1 = np.abs(f[12] / f[24] - 1)
+    d2 = np.abs(f[24] / f[48] - 1)
+    print("12->24:", np.round(d1 * 100, 3), "% 24->48:", np.round(d2 * 100, 3), "%")
+    assert np.all(d2 < 3e-3), d2
+    assert np.all(d1 > 8 * d2), (d1, d2)
