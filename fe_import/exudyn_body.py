@@ -365,3 +365,71 @@ def add_wheelset_body(mbs, model, omega_rad_per_s: float, form: str = "generic",
         add_eulerian_terms(mbs, body, model, omega_rad_per_s)
         return body
     raise ExudynBodyError(f"form = {form!r}: allowed 'generic' or 'ffrf'")
+
+
+# ---------------------------------------------------------------------------------------------
+_CMS_ARRAYS = ("modeBasis", "massMatrixReduced", "stiffnessMatrixReduced", "xRef", "inertiaLocal", "Mtt",
+               "totalMass", "chiU", "chiUtilde", "mPsiTildePsi", "mPsiTildePsiTilde", "mPhitTPsi", "mPhitTPsiTilde",
+               "mXRefTildePsi", "mXRefTildePsiTilde")
+
+
+def _body_key(model, geometry, element_size_m, n_sectors) -> str:
+    import hashlib
+    import json
+    from pathlib import Path
+
+    import exudyn as exu
+    from fe_import.geometry import WheelsetGeometry
+
+    h = hashlib.sha256()
+    for a in (model.frequencies_hz, model.nodal_diameters, model.harmonic_class, model.partner):
+        if a is not None:
+            h.update(np.ascontiguousarray(a).tobytes())
+    g = WheelsetGeometry() if geometry is None else geometry
+    h.update(json.dumps({"geometry": g.to_dict(), "h": float(element_size_m), "N": int(n_sectors),
+                         "model_key": model.metadata.get("inputs_key"), "mass": float(model.mass_kg),
+                         "exudyn": exu.__version__}, sort_keys=True, default=float).encode())
+    h.update(Path(__file__).read_bytes())
+    return h.hexdigest()
+
+
+def cached_ffrf_interface(model, modeset=None, geometry=None, element_size_m: float = DEFAULT_BODY_ELEMENT_SIZE_M,
+                          n_sectors: int = DEFAULT_BODY_SECTORS, cache_dir=None):
+    """``ffrf_interface(model, build_body_mesh(modeset, ...))`` through an .npz cache (no pickle;
+    fe_import.cache format with content hash) keyed by the model's frequencies / harmonic labels,
+    its inputs key, the geometry, the body mesh parameters, the Exudyn version and this module's
+    source. A hit needs no ModeSet (so the cached WheelsetModalModel of build_modal_model is
+    enough) and loads in well under a second instead of ~1 min; a miss needs ``modeset``; a
+    corrupt or stale file is rebuilt with a CacheWarning."""
+    import warnings
+    from exudyn.FEM import ObjectFFRFreducedOrderInterface
+    from fe_import import cache
+
+    key = _body_key(model, geometry, element_size_m, n_sectors)
+    path = (cache.default_cache_dir() if cache_dir is None else __import__("pathlib").Path(cache_dir)) \
+        / f"wheelset-ffrf-{key[:40]}.npz"
+    if path.exists():
+        try:
+            arrays, header = cache.read_npz(path)
+            if header.get("key") != key:
+                raise ValueError("key mismatch (stale)")
+            cms = ObjectFFRFreducedOrderInterface()
+            data = {k: arrays[k] for k in _CMS_ARRAYS}
+            data["totalMass"] = float(data["totalMass"])
+            data.update(postProcessingModes={}, trigList=[], infoList=np.array(header["infoList"], int),
+                        rigidBodyNodeType=header["rigidBodyNodeType"])
+            cms.SetWithDictionary(data)
+            cms.nModes, cms.nNodes, cms.dim3D, cms.nODE2rot, cms.nODE2rigid, cms.nODE2FFRFreduced = \
+                (int(v) for v in header["infoList"])
+            return cms
+        except (ValueError, KeyError, TypeError) as exc:
+            warnings.warn(f"ignoring FFRF cache file {path} and rebuilding: {exc}", cache.CacheWarning, stacklevel=2)
+    if modeset is None:
+        raise ExudynBodyError("modeset: needed to build the FFRF body (no valid cache file); "
+                              "get it from fe_import.modes.assemble_modal_model")
+    cms = ffrf_interface(model, build_body_mesh(modeset, geometry, element_size_m, n_sectors))
+    d = cms.GetDictionary()
+    arrays = {k: np.asarray(d[k], float) for k in _CMS_ARRAYS}
+    header = {"key": key, "infoList": [int(v) for v in d["infoList"]], "rigidBodyNodeType": d["rigidBodyNodeType"]}
+    cache.write_npz_atomic(path, arrays, header)
+    return cms

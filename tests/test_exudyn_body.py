@@ -212,7 +212,7 @@ def test_bad_input_errors(model_ms, body_mesh, cms):
     from fe_import.geometry import WheelsetGeometry
     other = WheelsetGeometry.from_dict({**WheelsetGeometry().to_dict(), "disc_ring_width_m": 0.20})
     with pytest.raises(eb.ExudynBodyError, match="geometry"):
-        eb.build_body_mesh(ms, geometry=other, n_sectors=3)
+        eb.build_body_mesh(ms, geometry=other, n_sectors=SECTORS)
     with pytest.raises(eb.ExudynBodyError, match="element_size_m"):
         eb.build_body_mesh(ms, element_size_m=-1.0)
     with pytest.raises(eb.ExudynBodyError, match="omega_rad_per_s"):
@@ -220,3 +220,28 @@ def test_bad_input_errors(model_ms, body_mesh, cms):
     SC, mbs = _system()
     with pytest.raises(eb.ExudynBodyError, match="modes"):
         eb.add_modal_body(mbs, model.subset(range(10)), body_mesh)
+
+
+def test_ffrf_interface_cache_hit_miss_and_corrupt(model_ms, tmp_path):
+    """Cache: a miss builds and stores, a hit needs no ModeSet and gives the same Exudyn
+    eigenvalues (bit-identical matrices), a corrupt file is rebuilt with a CacheWarning."""
+    from fe_import.cache import CacheWarning
+    model, ms = model_ms
+    with pytest.raises(eb.ExudynBodyError, match="modeset"):
+        eb.cached_ffrf_interface(model, None, n_sectors=6, cache_dir=tmp_path)
+    c1 = eb.cached_ffrf_interface(model, ms, n_sectors=6, cache_dir=tmp_path)
+    t0 = time.perf_counter()
+    c2 = eb.cached_ffrf_interface(model, None, n_sectors=6, cache_dir=tmp_path)
+    assert time.perf_counter() - t0 < 2.0
+    for k in ("modeBasis", "mPsiTildePsiTilde", "inertiaLocal", "xRef"):
+        assert np.array_equal(getattr(c1, k), getattr(c2, k))
+    SC, mbs = _system()
+    eb.add_modal_body(mbs, model, c2, with_damping=False)
+    mbs.Assemble()
+    ev, _ = mbs.ComputeODE2Eigenvalues(exu.SimulationSettings())
+    f = np.sqrt(np.abs(np.sort(ev)))[model.n_rigid:] / (2 * np.pi)
+    assert np.allclose(f, np.sort(model.frequencies_hz)[model.n_rigid:], rtol=1e-6)
+    (p,) = list(tmp_path.glob("wheelset-ffrf-*.npz"))
+    p.write_bytes(b"not an npz")
+    with pytest.warns(CacheWarning):
+        eb.cached_ffrf_interface(model, ms, n_sectors=6, cache_dir=tmp_path)
