@@ -38,6 +38,14 @@ def main(n_modes=100, h=0.03, steps=2000):
     t0 = time.perf_counter()
     cms = eb.ffrf_interface(model, bm)
     print(f"ObjectFFRFreducedOrderInterface: {time.perf_counter() - t0:.1f} s")
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        eb.cached_ffrf_interface(model, ms, cache_dir=tmp)
+        print(f"cached_ffrf_interface, miss (build + store): {time.perf_counter() - t0:.1f} s")
+        t0 = time.perf_counter()
+        eb.cached_ffrf_interface(model, None, cache_dir=tmp)
+        print(f"cached_ffrf_interface, hit: {time.perf_counter() - t0:.2f} s")
     om = 300 / 3.6 / model.metadata["wheel_radius_m"]
     res = {}
     for kind in ("generic", "ffrf"):

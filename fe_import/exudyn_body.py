@@ -37,7 +37,18 @@
    Jacobian analytically (no numerical differentiation of the object), as app/system.py does.
 
 4. ``add_plain_modal_object(mbs, model, omega_rad_per_s)``: the same Eulerian modal equations as one
-   ObjectGenericODE2 on a NodeGenericODE2 (the form app/system.py uses), for cost comparisons.
+   ObjectGenericODE2 on a NodeGenericODE2 (the form app/system.py uses), for cost comparisons;
+   ``add_wheelset_body(mbs, model, omega, form="generic" | "ffrf", cms=None)`` is the one call
+   for the coupled model. Measured (benchmarks/solid3d.md, 101 modes): generic 0.24 ms per step,
+   held FFRF + Eulerian object 11.6 ms per step, same response to 1e-14: use "generic".
+
+5. ``cached_ffrf_interface(model, modeset=None, ...)``: the FFRF interface through an .npz cache
+   (the interface costs ~1 min for 101 modes in Exudyn's Python loops; a hit needs no ModeSet).
+
+Checking Exudyn's eigenvalues with the Eulerian terms: mbs.ComputeODE2Eigenvalues ignores damping
+and gyroscopic terms unless computeComplexEigenvalues=True, and that option fails (shape error)
+together with constrainedCoordinates in Exudyn 1.13.6; use mbs.ComputeLinearizedSystem (M, K, D)
+and remove the held frame coordinates (tests/test_exudyn_body.py).
 """
 from __future__ import annotations
 
