@@ -46,9 +46,10 @@
    (the interface costs ~1 min for 101 modes in Exudyn's Python loops; a hit needs no ModeSet).
 
 Checking Exudyn's eigenvalues with the Eulerian terms: mbs.ComputeODE2Eigenvalues ignores damping
-and gyroscopic terms unless computeComplexEigenvalues=True, and that option fails (shape error)
-together with constrainedCoordinates in Exudyn 1.13.6; use mbs.ComputeLinearizedSystem (M, K, D)
-and remove the held frame coordinates (tests/test_exudyn_body.py).
+and gyroscopic terms unless computeComplexEigenvalues=True (useAbsoluteValues=False); that works
+with its default constraint projection, but fails (shape error) with constrainedCoordinates +
+ignoreAlgebraicEquations in Exudyn 1.13.6. The tests use both the complex eigenvalues and
+mbs.ComputeLinearizedSystem (M, K, D) with the held frame coordinates removed.
 """
 from __future__ import annotations
 

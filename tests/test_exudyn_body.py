@@ -48,9 +48,9 @@ def _system():
 
 def _linearised_eigen(mbs, drop):
     """Exudyn's linearised M, K, D (ComputeLinearizedSystem) with the held frame coordinates
-    removed; eigenvalues of the first-order form (includes damping and gyroscopic terms, which
-    ComputeODE2Eigenvalues(computeComplexEigenvalues=True) cannot combine with constrained
-    coordinates in Exudyn 1.13: it raises a shape error)."""
+    removed; eigenvalues of the first-order form (includes damping and gyroscopic terms;
+    ComputeODE2Eigenvalues(computeComplexEigenvalues=True) cannot combine them with
+    constrainedCoordinates in Exudyn 1.13.6: shape error; with its SVD projection it works)."""
     ss = exu.SimulationSettings()
     M, K, D = [np.asarray(a) for a in mbs.ComputeLinearizedSystem(ss)[:3]]
     keep = [i for i in range(M.shape[0]) if i not in set(drop)]
@@ -179,6 +179,13 @@ def test_eulerian_terms_reproduce_campbell(model_ms, body_mesh, cms, speed_kmh):
     ref = np.sort(F[F > 0.5])
     assert len(ref) == len(f_exu)
     assert np.allclose(f_exu, ref, rtol=1e-3)
+    # Exudyn's own complex eigenvalues (first-order form with damping / gyroscopic terms,
+    # constraints projected by its SVD): the same branches
+    ev, _ = mbs.ComputeODE2Eigenvalues(exu.SimulationSettings(), computeComplexEigenvalues=True,
+                                       useAbsoluteValues=False)
+    f_cplx = np.sort(np.imag(ev)[np.imag(ev) > 0.5]) / (2 * np.pi)
+    assert len(f_cplx) == len(ref)
+    assert np.allclose(f_cplx, ref, rtol=1e-3)
 
 
 def test_plain_generic_object_and_ffrf_body_give_same_response(model_ms, body_mesh, cms):
