@@ -39,8 +39,8 @@
 4. ``add_plain_modal_object(mbs, model, omega_rad_per_s)``: the same Eulerian modal equations as one
    ObjectGenericODE2 on a NodeGenericODE2 (the form app/system.py uses), for cost comparisons;
    ``add_wheelset_body(mbs, model, omega, form="generic" | "ffrf", cms=None)`` is the one call
-   for the coupled model. Measured (benchmarks/solid3d.md, 101 modes): generic 0.24 ms per step,
-   held FFRF + Eulerian object 11.6 ms per step, same response to 1e-14: use "generic".
+   for the coupled model. Measured (benchmarks/solid3d.md, 101 modes): generic 0.05-0.24 ms per step,
+   held FFRF + Eulerian object 2.6-11.6 ms per step (~50x), same response to 1e-14: use "generic".
 
 5. ``cached_ffrf_interface(model, modeset=None, ...)``: the FFRF interface through an .npz cache
    (the interface costs ~1 min for 101 modes in Exudyn's Python loops; a hit needs no ModeSet).
@@ -362,9 +362,9 @@ def add_wheelset_body(mbs, model, omega_rad_per_s: float, form: str = "generic",
                       with_damping: bool = True) -> ModalBody:
     """The wheelset's Eulerian modal equations in ``mbs`` at spin ``omega_rad_per_s`` (rad/s).
 
-    form = "generic" (recommended for the coupled model: one ObjectGenericODE2, 0.24 ms per step
+    form = "generic" (recommended for the coupled model: one ObjectGenericODE2, 0.05-0.24 ms per step
     for 101 modes, benchmarks/solid3d.md) or "ffrf" (held ObjectFFRFreducedOrder from ``cms`` =
-    ffrf_interface(model, build_body_mesh(modeset)) + add_eulerian_terms; 11.6 ms per step, the
+    ffrf_interface(model, build_body_mesh(modeset)) + add_eulerian_terms; ~50x slower per step, the
     same response to 1e-14). Couple loads through ``body.modal_node`` (coordinates q) and the
     model's point_modes rows, exactly as for the generic form.
     """
