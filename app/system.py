@@ -94,8 +94,12 @@ class IntegratorSettings:
 
     time_step_s: float = 2.5e-5
     spectral_radius: float = 0.9
-    newton_relative_tolerance: float = 1e-8
-    newton_absolute_tolerance: float = 1e-10
+    #: Newton stops at residual < max(relative x initial residual, absolute). The residual has a
+    #: round-off floor of ~0.1-1 (force units) after two iterations; 1e-6 / 1.0 change k_Q and
+    #: k_sigma of the reference case by < 1e-5 and the peak force by 31 N of 100 kN against
+    #: 1e-8 / 1e-10, at 0.6x the cost (benchmarks/README.md)
+    newton_relative_tolerance: float = 1e-6
+    newton_absolute_tolerance: float = 1.0
     max_modified_newton_iterations: int = 8
     output_every_n_steps: int = 1
     track_group_size: int = 64
