@@ -26,8 +26,9 @@ def run_case(case, out_dir, progress: bool = True, wheelset_model=None, track_mo
                    bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} m [{elapsed}<{remaining}]")
 
         def report(fraction):
-            bar.n = round(fraction * total_m, 2)
-            bar.refresh()
+            done = round(fraction * total_m, 2)
+            if done > bar.n:
+                bar.update(done - bar.n)  # update() honours mininterval; refresh() would print every call
     else:
         report = None
     sim = Simulation(case, wheelset_model=wheelset_model, track_models=track_models, progress=progress)
