@@ -59,6 +59,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fe_import import solid3d
+from fe_import.modes import harmonic_to_cylindrical
 
 #: default coarse mesh for the FFRF invariants (see module docstring and benchmarks/solid3d.md)
 DEFAULT_BODY_ELEMENT_SIZE_M = 0.06
@@ -163,13 +164,7 @@ def node_mode_shapes(modeset, points_m, meridian=None) -> np.ndarray:
     st, ct = np.sin(theta), np.cos(theta)
     for i in range(modeset.n_modes):
         n, c, j = int(modeset.harmonic[i]), int(modeset.cls[i]), int(modeset.column[i])
-        Ur, Uy, Ut = amp[n][:, :, j]
-        if n == 0:
-            ur, uy, ut = Ur, Uy, Ut
-        elif c == 0:
-            ur, uy, ut = Ur * np.cos(n * theta), Uy * np.cos(n * theta), Ut * np.sin(n * theta)
-        else:
-            ur, uy, ut = Ur * np.sin(n * theta), Uy * np.sin(n * theta), -Ut * np.cos(n * theta)
+        ur, uy, ut = harmonic_to_cylindrical(*amp[n][:, :, j], n, c, theta)
         # e_r = (sin t, 0, cos t), e_theta = (cos t, 0, -sin t)
         out[:, 0, i] = ur * st + ut * ct
         out[:, 1, i] = uy

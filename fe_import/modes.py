@@ -320,6 +320,18 @@ def project_eulerian(ms: ModeSet):
     return G, Kc, Kg, cf
 
 
+def harmonic_to_cylindrical(Ur, Uy, Ut, n: int, cls: int, theta):
+    """Cylindrical components (u_r, u_y, u_theta) at angle theta (scalar or array) of a mode of
+    harmonic n and class cls (0: u_r, u_y ~ cos n theta, u_theta ~ sin n theta; 1: the sine
+    class, u_r, u_y ~ sin n theta, u_theta ~ -cos n theta) from its meridian amplitudes."""
+    if n == 0:
+        return Ur, Uy, Ut
+    cn, sn = np.cos(n * theta), np.sin(n * theta)
+    if cls == 0:
+        return Ur * cn, Uy * cn, Ut * sn
+    return Ur * sn, Uy * sn, -Ut * cn
+
+
 def mode_values_at(ms: ModeSet, r: float, y: float, theta: float, evaluator=None):
     """(3, m) Cartesian displacement (x, y, z) of every mode at the spatial point (r, y, theta)."""
     from fe_import.harmonic import point_evaluator
@@ -332,13 +344,7 @@ def mode_values_at(ms: ModeSet, r: float, y: float, theta: float, evaluator=None
     amp = {n: ev.values(A) for n, A in ms.vectors.items()}  # (3, m_n)
     for i in range(ms.n_modes):
         n, c, j = int(ms.harmonic[i]), int(ms.cls[i]), int(ms.column[i])
-        Ur, Uy, Ut = amp[n][:, j]
-        if n == 0:
-            ur, uy, ut = Ur, Uy, Ut
-        elif c == 0:
-            ur, uy, ut = Ur * np.cos(n * theta), Uy * np.cos(n * theta), Ut * np.sin(n * theta)
-        else:
-            ur, uy, ut = Ur * np.sin(n * theta), Uy * np.sin(n * theta), -Ut * np.cos(n * theta)
+        ur, uy, ut = harmonic_to_cylindrical(*amp[n][:, j], n, c, theta)
         out[:, i] = ur * er + ut * et + uy * ey
     return out
 
