@@ -150,17 +150,19 @@ def test_tuned_wavelengths_follow_the_track_and_the_campbell_data():
 
 def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_model():
     """Exactness of the symmetric reduction: one rail with doubled matrices carrying both wheels
-    equals two identical rails, one wheel each, when the excitation is symmetric (1e-6: the
-    two systems differ only in round-off and the Newton tolerance 1e-6 x initial residual)."""
+    equals two identical rails, one wheel each, when the excitation is symmetric. Both run with
+    a Newton tolerance far below the default (which alone lets the two iterations differ by
+    ~30 N), so that the 1e-5 of the force range asserted is round-off, not solver slack."""
     common = ["speed_kmh=150", "excitation.type='harmonic'", "excitation.wavelength_m=0.1",
-              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.5", "run.length_m=1.0", "outputs.plots=false"]
+              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.5", "run.length_m=1.0", "outputs.plots=false",
+              "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8"]
     one = simulation(common, rigid=False).run()
     sim2 = simulation(common + ["track.rails='two'"], rigid=False)
     sim2.track_models = [track_model(), track_model()]
     two = sim2.run()
     scale = np.ptp(one.contact_force_n[:, 0])
-    assert np.max(np.abs(two.contact_force_n - one.contact_force_n)) < 1e-4 * scale
-    assert np.allclose(two.section_stress_pa, one.section_stress_pa, atol=1e-4 * np.ptp(one.section_stress_pa))
+    assert np.max(np.abs(two.contact_force_n - one.contact_force_n)) < 1e-5 * scale
+    assert np.allclose(two.section_stress_pa, one.section_stress_pa, atol=1e-5 * np.ptp(one.section_stress_pa))
 
 
 def test_a_flat_on_one_wheel_of_two_rails_loads_that_wheel_only_at_the_impact():
