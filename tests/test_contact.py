@@ -49,7 +49,7 @@ def test_nearly_circular_is_continuous():
     from app.contact import semi_axis_ratio
     g_lo, g_hi = semi_axis_ratio(1 + 0.999e-5), semi_axis_ratio(1 + 1.001e-5)
     assert g_lo > g_hi and abs(g_lo - g_hi) < 2e-8
-    assert 1 - semi_axis_ratio(1 + 1e-7) == pytest.approx(2e-7 / 3, abs=1e-9)
+    assert -semi_axis_ratio(1 + 1e-7) + 1 == pytest.approx(2e-7 / 3, abs=1e-9)
 
 
 def test_reference_table_project_contact():

@@ -90,7 +90,7 @@ def test_wheel_flat_loses_contact_with_exactly_zero_force_and_finite_impact():
     gap = res.wheel_displacement_m[lost, 0] - res.rail_displacement_m[lost, 0] - res.irregularity_m[lost, 0]
     assert np.all(gap >= 0.0)
     # the impact after the loss is finite and several times the static load (Newton & Clark)
-    assert 1.5 * res.q_static_n[0] < F.max() < 20 * res.q_static_n[0]
+    assert res.q_static_n[0] * 1.5 < F.max() < 20 * res.q_static_n[0]
 
 
 def test_solver_failure_reports_time_and_state_and_writes_nothing(tmp_path, monkeypatch):

@@ -46,7 +46,7 @@ def test_rigid_modes_reproduce_mass_and_inertia(built):
     # mass-normalised translation: u_z = 1/sqrt(m) everywhere; rotation about x: u_z = y/sqrt(I_t)
     # at the journal centre (0, 1, 0); spin: |u| = r / sqrt(I_p) at the tread. The FE shape
     # functions reproduce these linear fields exactly, so only round-off remains (1e-9).
-    assert 1.0 / pm["journal_right"][2, iz] ** 2 == pytest.approx(m, rel=1e-9)
+    assert pm["journal_right"][2, iz] ** -2 == pytest.approx(m, rel=1e-9)
     y_j = model.points_m["journal_right"][1]
     assert (y_j / pm["journal_right"][2, ix]) ** 2 == pytest.approx(it, rel=1e-9)
     r_c = -model.points_m["contact_right"][2]
