@@ -12,21 +12,25 @@ only per-step Python work is one pre-step update of the moving contact rows and 
 
   where K_susp = sum_j R_j^T diag(k_x, k_y, k_z) R_j and R_j = Phi(journal_j) (3 x n) is the
   journal's displacement row block (spring to a fixed bogie frame).
-* one node per modelled track with the track's (M, C, K) (rail modal coordinates + sleepers);
-  in the symmetric case one track carries both wheels and its matrices are doubled: it stands
-  for the two identical rails moving together (exactly the symmetric part of the motion).
-* a contact node with coordinates [d_0 .. d_{n_tracks-1}, e_left, e_right] and zero mass:
-  d_j = w_j(x_c)^T q_j is the rail displacement under the wheels on track j (a linear
-  constraint whose row w_j(x_c(t)) is refreshed at the start of every step, x_c = x_0 + V t),
-  e_k = Phi_z(contact_k) q_w - d_{track(k)} is the wheel-minus-rail displacement at contact k
-  (a constant linear constraint). The Hertz force acts on e_k:
+* per modelled track, the exact cyclic blocks of its (M, C, K) (rail modal coordinates +
+  sleepers in their DFT basis) gathered into ~10 groups of ~64 coordinates, one node and one
+  ObjectGenericODE2 per group (no coupling between groups). In the symmetric case one track
+  carries both wheels and its matrices are doubled: it stands for the two identical rails
+  moving together (exactly the symmetric part of the motion).
+* a contact node with coordinates [e_left, e_right, S_{j,g} ...] and zero mass:
+  S_{j,g} = w_{j,g}(x_c)^T q_{j,g} is group g's share of the rail displacement under the
+  wheels on track j (linear constraints whose rows are refreshed at the start of every step,
+  x_c = x_0 + V t), and e_k = Phi_z(contact_k) q_w - sum_g S_{track(k),g} is the
+  wheel-minus-rail displacement at contact k (a constant linear constraint). The Hertz force
+  acts on e_k:
 
-      F_k = C_H max(delta_k, 0)^1.5,   delta_k = r_k(x_c) - e_k - c_res F_k
+      F_k = C_H max(delta_k, 0)^1.5,   delta_k = r_k(x_c) - e_k - (c_rail(x_c) + c_wheel) F_k
 
-  (r_k the irregularity, c_res the track's residual flexibility in series, so F_k solves a
-  scalar equation). The constraint reactions carry +F_k to the wheel (upwards, at the contact
-  point) and -F_k to the rail: the Lagrange multipliers give an arrow-shaped sparse Jacobian
-  instead of the dense rank-one block a direct force coupling would create.
+  (r_k the irregularity; c_rail the track's truncated-mode flexibility under the load and
+  c_wheel the wheelset's static correction, both in series, so F_k solves a scalar equation).
+  The constraint reactions carry +F_k to the wheel (upwards, at the contact point) and -F_k to
+  the rail: the Lagrange multipliers give an arrow-shaped sparse Jacobian instead of the dense
+  rank-one block a direct force coupling would create.
 * the spin perturbation (the rigid rotation about the axle) is held at zero: Omega is
   prescribed, and without tangential contact forces nothing else restrains it.
 
