@@ -296,3 +296,13 @@ def test_scalar_fast_paths_equal_array_paths():
     assert np.allclose(fade(x), [fade(float(v)) for v in x], atol=1e-16, rtol=0)
     with pytest.raises(IrregularityError, match="NaN"):
         s.r(float("nan"), "left")
+
+
+def test_iso3095_2005_curve_is_not_extrapolated_beyond_630_mm():
+    """The 2005 straight-line curve is tabulated 6.3-630 mm (reference data 1b): beyond it the
+    level is not defined, so asking for a multiple of it is an error naming the range."""
+    from app.data.iso3095 import Iso3095Error, limit_level_db
+
+    assert limit_level_db(0.630) == pytest.approx(18.435 * np.log10(630.0) - 28.11)
+    with pytest.raises(Iso3095Error, match=r"allowed range \(0, 0.630\] m"):
+        limit_level_db(0.92)

@@ -48,6 +48,9 @@ def limit_level_db(wavelength_m, edition: str = "2005"):
     if np.any(~np.isfinite(lam)) or np.any(lam <= 0):
         raise Iso3095Error(f"wavelength_m = {wavelength_m!r} must be finite and > 0")
     if edition == "2005":
+        if np.any(lam > 0.630 * (1 + 1e-12)):
+            raise Iso3095Error(f"wavelength_m = {wavelength_m!r} is beyond the ISO 3095 (2005) curve, which ends "
+                               f"at 0.630 m; allowed range (0, 0.630] m: give the depth instead (depth_pp_m)")
         lam_mm = lam * 1e3
         out = np.where(lam_mm >= 10.0, 18.435 * np.log10(np.maximum(lam_mm, 1e-300)) - 28.11, -9.7)
     elif edition == "2013":
