@@ -50,7 +50,7 @@ def bending_frequencies_hz(wheelset_model, omega_rad_per_s: float):
     list of (backward, forward) in ascending order of the free-free pair frequency. Each pair
     splits into two branches under the gyroscopic and convective terms; the eigenvalue of the
     n = 1 subsystem with most weight on the pair belongs to it, the higher one whirls forward."""
-    from app.simulation import eulerian_frequencies_hz
+    from fe_import.analysis import eulerian_frequencies_hz
 
     m = wheelset_model
     nd = np.asarray(m.nodal_diameters)

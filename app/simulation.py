@@ -19,6 +19,7 @@ import numpy as np
 
 from app.case import Case
 from app.excitation import build_irregularity
+from fe_import.analysis import eulerian_frequencies_hz
 from app.system import (
     CyclicTrackForm,
     build_coupled_system,
@@ -26,27 +27,6 @@ from app.system import (
     solve_dynamic,
     solve_static,
 )
-
-
-def eulerian_frequencies_hz(model, omega_rad_per_s: float, n_max: int | None = None):
-    """Damped natural frequencies (Hz) of the free Eulerian wheelset at spin Omega: the
-    eigenvalues s of  s^2 q + s (D + Omega G) q + (Lambda + Omega^2 (A - C + K_g)) q = 0,
-    returned as (frequencies (Hz, >= 0, sorted), the modal-space eigenvectors)."""
-    n = model.n_modes
-    om = 2 * np.pi * np.asarray(model.frequencies_hz, float)
-    om[: model.n_rigid] = 0.0
-    K = np.diag(om ** 2) + omega_rad_per_s ** 2 * (np.asarray(model.convective_stiffness_per_omega2)
-                                                   + np.asarray(model.geometric_stiffness_per_omega2))
-    D = np.diag(2 * np.asarray(model.damping_ratio) * om) + omega_rad_per_s * np.asarray(model.gyroscopic_per_omega)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -D]])
-    s, vec = np.linalg.eig(A)
-    keep = s.imag >= -1e-9
-    f = np.abs(s[keep].imag) / (2 * np.pi)
-    order = np.argsort(f)
-    f = f[order]
-    if n_max is not None:
-        f = f[:n_max]
-    return f, vec[:n, keep][:, order]
 
 
 def modes_with_whole_pairs(model, n_modes: int) -> int:

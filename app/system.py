@@ -125,11 +125,7 @@ class CoupledSystem:
     speed_m_per_s: float
     x0_m: float
     contact_force: Callable  # (t, e (2,)) -> F (2,)
-    irregularity: Callable  # (x) -> r (2,)
     state: dict = field(default_factory=dict)
-
-    def contact_position_m(self, t_s):
-        return self.x0_m + self.speed_m_per_s * np.asarray(t_s)
 
 
 class CyclicTrackForm:
@@ -230,10 +226,6 @@ class CyclicTrackForm:
         i = np.minimum(u.astype(int), tab.size - 2)
         w = u - i
         return tab[i] * (1.0 - w) + tab[i + 1] * w
-
-    def to_track_coordinates(self, q_cyc):
-        """Original track coordinates q = T q_cyc."""
-        return q_cyc if self.T is None else self.T @ q_cyc
 
 
 def _matrix_container(A) -> "exu.MatrixContainer":
@@ -512,8 +504,7 @@ def build_coupled_system(
     system = CoupledSystem(SC=SC, mbs=mbs, wheel_node=wheel_node, track_groups=track_groups,
                            contact_node=contact_node, n_tracks=n_tracks, wheel_track=wheel_track,
                            rail_constraints=rail_constraints, sensors=sensors,
-                           speed_m_per_s=speed_m_per_s, x0_m=x0_m, contact_force=contact_force,
-                           irregularity=lambda x: np.asarray(irregularities(x), float))
+                           speed_m_per_s=speed_m_per_s, x0_m=x0_m, contact_force=contact_force)
     system.state.update(wheel_object=wheel_object, wheel_force=fw, suspension_stiffness_modal=Ksus,
                         omega_rad_per_s=omega, journal_force_n=journal_force,
                         vertical_modal_weight=a_vert, spin_coefficients=spin)

@@ -135,6 +135,18 @@ def eulerian_eigen(model: WheelsetModalModel, omega: float, with_geometric: bool
     return s, X[:m]
 
 
+def eulerian_frequencies_hz(model: WheelsetModalModel, omega: float, n_max: int = None):
+    """Damped natural frequencies (Hz) of the free Eulerian wheelset at spin omega (rad/s), from
+    the eigenvalues of ``eulerian_eigen`` with modal damping: (frequencies >= 0 in ascending
+    order, their modal-space eigenvectors), one entry per conjugate pair."""
+    s, X = eulerian_eigen(model, omega, damping=True)
+    keep = s.imag >= -1e-9
+    f = np.abs(s[keep].imag) / (2 * np.pi)
+    order = np.argsort(f)
+    f = f[order] if n_max is None else f[order][:n_max]
+    return f, X[:, keep][:, order]
+
+
 def run_campbell(model: WheelsetModalModel, speeds_m_per_s, wheel_radius_m: float = None) -> CampbellResult:
     """Campbell diagram of the Eulerian modal model over the given speeds (m/s)."""
     V = np.atleast_1d(np.asarray(speeds_m_per_s, dtype=float))
