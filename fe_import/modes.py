@@ -3,9 +3,31 @@ the Eulerian operators into the kept modal space.
 
 Per harmonic n = 0, 1, 2, ... the generalized eigenproblem K_n U = omega^2 M_n U (axis conditions
 imposed, ``harmonic.HarmonicOperators.axis_transform``) is solved by shift-invert Lanczos
-(scipy eigsh, SuperLU with minimum-degree ordering). Each eigenvector of n >= 1 gives the two
-3-D modes c(U) and s(U) (cos/sin partners with the same frequency); n = 0 gives one mode.
-Because of the theta weight in M_n, U^T M_n U = 1 is the 3-D mass normalisation.
+(scipy eigsh = ARPACK implicitly restarted Lanczos, mode 3, on (K_n - SHIFT M_n)^-1 M_n; SuperLU
+with minimum-degree ordering on A^T + A, symmetric mode). ARPACK stops when the residual of each
+Ritz pair of the shift-inverted operator is below ARPACK_TOL times its Ritz value, so the
+eigenvalue lambda - SHIFT is relatively accurate to ARPACK_TOL (better in practice: the error of
+a Rayleigh quotient is quadratic in the residual) and an eigenvector to ARPACK_TOL times the
+ratio of its Ritz value to the gap to the next one (``HarmonicEigenproblem``).
+
+How the harmonics are solved (``solve_modes``, default strategy "planned"):
+  * one ``HarmonicEigenproblem`` per harmonic: K_n, M_n and the LU of K_n - SHIFT M_n are built
+    once and reused when more eigenpairs of that harmonic are asked for;
+  * the eigen-solves run with one BLAS thread (threadpoolctl): ARPACK's orthogonalisation and
+    SuperLU's triangular solves are dgemv-sized, and two OpenBLAS threads on a loaded 2-core
+    machine made a harmonic 5-7 times slower (benchmarks/README.md, "Cold start");
+  * the count asked of each harmonic follows the requested mode count (the first-guess table of
+    the 100-mode model scaled by the count of flexible units, and for n >= 4 the previous
+    harmonic's count below the running cut plus a margin), and a harmonic found incomplete asks
+    once more for a count extrapolated from its own spectrum (counting function ~ f^2, the
+    2-D Weyl growth, an over-estimate for the beam- and plate-like families), so that a
+    harmonic is rarely solved twice;
+  * the start vector of ARPACK is a fixed pseudo-random vector (seed per harmonic) and every
+    meridian vector is signed so that its product with a fixed pseudo-random vector is positive:
+    a build is reproducible, and two solvers give the same vectors up to their tolerance.
+The set of modes is the same as with the strategy "legacy" (the solver of 2026-12-13, kept
+selectable for the benchmark and the agreement test): every eigenpair of each solved harmonic
+below the cut, the cut fixed by the count.
 
 Rigid modes are constructed exactly and stored first: n = 0 axial translation and spin; n = 1
 (c) translation along z and rotation about x, (s) translation along x and rotation about -z.
@@ -64,20 +86,96 @@ class ModeSet:
         return out
 
 
+#: ARPACK tolerance: relative residual of the Ritz pairs of (K_n - SHIFT M_n)^-1 M_n
+ARPACK_TOL = 1e-10
+#: seed of the fixed pseudo-random start and sign vectors (reproducible builds)
+_SEED = 20261215
+
+
+def _one_blas_thread():
+    """Context in which BLAS runs one thread (the eigen-solves: see the module docstring)."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _factor(K, M, shift):
     lu = spla.splu((K - shift * M).tocsc(), permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True))
     return spla.LinearOperator(K.shape, matvec=lu.solve, dtype=float)
 
 
-def solve_harmonic(ops: HarmonicOperators, n: int, k: int):
+def sign_normalised(U: np.ndarray, seed: int = _SEED) -> np.ndarray:
+    """U with each column multiplied by +-1 so that its product with a fixed pseudo-random vector
+    (standard normal, ``seed``) is positive. A generic vector has no symmetry, so no mode (also
+    not one antisymmetric about the axle centre) gives a product near zero by construction."""
+    w = np.random.default_rng(seed).standard_normal(U.shape[0])
+    s = np.sign(w @ U)
+    s[s == 0] = 1.0
+    return U * s
+
+
+class HarmonicEigenproblem:
+    """K_n U = omega^2 M_n U of one harmonic on the axis-constrained dofs, with the LU of
+    K_n - SHIFT M_n computed once (one BLAS thread) and reused by every ``lowest`` call.
+
+    ``lowest(k)`` runs ARPACK (scipy eigsh, shift-invert mode, sigma = SHIFT, which = "LM", default
+    ncv = 2k + 1: measured the cheapest, ARPACK converges on the lowest k within about ncv
+    solves) from a fixed pseudo-random start vector, so the result is reproducible.
+    Accuracy (ARPACK_TOL = tol): |theta - theta*| <= tol |theta| for theta = 1/(lambda - SHIFT),
+    i.e. (lambda - SHIFT) relatively to tol, and sin(angle(u, u*)) <= tol theta / gap_theta.
+    """
+
+    def __init__(self, ops: HarmonicOperators, n: int):
+        self.ops = ops
+        self.n = int(n)
+        self.T = ops.axis_transform(n)
+        self.K = (self.T.T @ ops.stiffness(n) @ self.T).tocsc()
+        self.M = (self.T.T @ ops.mass(n) @ self.T).tocsc()
+        with _one_blas_thread():
+            self._lu = spla.splu((self.K - SHIFT * self.M).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                                 options=dict(SymmetricMode=True))
+        self.solves = 0
+
+    def _solve(self, x):
+        self.solves += 1
+        return self._lu.solve(x)
+
+    @property
+    def size(self):
+        return self.K.shape[0]
+
+    def lowest(self, k: int):
+        """Lowest k eigenpairs (rigid ones included): (omega^2 ascending, U) with U in the full dof
+        numbering, M_n-normalised, signed by ``sign_normalised``."""
+        k = int(min(k, self.size - 2))
+        op = spla.LinearOperator(self.K.shape, matvec=self._solve, dtype=float)
+        v0 = np.random.default_rng(_SEED + self.n).uniform(-1.0, 1.0, self.size)
+        with _one_blas_thread():
+            w, x = spla.eigsh(self.K, k=k, M=self.M, sigma=SHIFT, OPinv=op, which="LM", tol=ARPACK_TOL, v0=v0)
+        order = np.argsort(w)
+        w, x = w[order], x[:, order]
+        U = self.T @ x
+        Mn = self.ops.mass(self.n)
+        U = U / np.sqrt(np.einsum("ij,ij->j", U, Mn @ U))
+        return w, sign_normalised(U)
+
+
+def solve_harmonic(ops: HarmonicOperators, n: int, k: int, problem: HarmonicEigenproblem = None):
     """Lowest k eigenpairs of harmonic n (rigid eigenvalues included). Returns (omega^2, U) with U in
-    the full (unconstrained) dof numbering, M_n-normalised."""
+    the full (unconstrained) dof numbering, M_n-normalised (``HarmonicEigenproblem.lowest``; pass
+    ``problem`` to reuse its factorisation)."""
+    prob = problem if problem is not None else HarmonicEigenproblem(ops, n)
+    return prob.lowest(k)
+
+
+def solve_harmonic_legacy(ops: HarmonicOperators, n: int, k: int):
+    """The solver of 2026-12-13 (strategy "legacy"): a new factorisation per call, the BLAS thread
+    count of the caller, ARPACK's random start vector and no sign convention."""
     Tn = ops.axis_transform(n)
     K = (Tn.T @ ops.stiffness(n) @ Tn).tocsc()
     M = (Tn.T @ ops.mass(n) @ Tn).tocsc()
     k = int(min(k, K.shape[0] - 2))
     op = _factor(K, M, SHIFT)
-    w, x = spla.eigsh(K, k=k, M=M, sigma=SHIFT, OPinv=op, which="LM", tol=1e-10)
+    w, x = spla.eigsh(K, k=k, M=M, sigma=SHIFT, OPinv=op, which="LM", tol=ARPACK_TOL)
     order = np.argsort(w)
     w, x = w[order], x[:, order]
     U = Tn @ x
@@ -110,9 +208,49 @@ def _part_mass_matrices(ops: HarmonicOperators):
     return out
 
 
+def _label(n, fr, axle, wheel, disc):
+    local = "wheel" if wheel >= disc else "disc"
+    if n == 0:
+        if fr[T] > 0.5:
+            return "torsion"
+        if axle > 0.5:
+            return "axial" if fr[Y] >= fr[R] else "radial"
+        return ("umbrella" if fr[Y] >= fr[R] else "radial") if local == "wheel" else \
+               ("disc_umbrella" if fr[Y] >= fr[R] else "disc_radial")
+    if n == 1 and axle > 0.1:
+        return "bending"
+    return local + ("_axial" if fr[Y] >= fr[R] + fr[T] else "_radial")
+
+
+def energy_fractions(ops: HarmonicOperators, U: np.ndarray, part_mass: dict):
+    """Kinetic-energy fractions of the meridian vectors U (ndof, m): per component (R, Y, T) and
+    per part (name -> (m,)), each u_c^T Mh u_c / u^T Mh u with u_c = u masked to component c
+    (one sparse-times-block product per component and part)."""
+    comp = np.arange(ops.basis.N) % 3
+    Mh = ops.Mh
+    tot = np.einsum("ij,ij->j", U, Mh @ U)
+    fr = {}
+    for c in (R, Y, T):
+        Uc = U * (comp == c)[:, None]
+        fr[c] = np.einsum("ij,ij->j", Uc, Mh @ Uc) / tot
+    parts = {name: np.einsum("ij,ij->j", U, Mp @ U) / tot for name, Mp in part_mass.items()}
+    return fr, parts
+
+
 def classify(ops: HarmonicOperators, n: int, U: np.ndarray, part_mass: dict) -> list:
     """Label each meridian vector of harmonic n by where its kinetic energy is (axle / wheel / disc)
-    and in which component (radial, axial, circumferential)."""
+    and in which component (radial, axial, circumferential); the fractions of all vectors at once
+    (``energy_fractions``), the rules of ``_label``."""
+    fr, parts = energy_fractions(ops, U, part_mass)
+    m = U.shape[1]
+    axle = parts.get("axle", np.ones(m))
+    wheel = parts.get("wheel", np.zeros(m))
+    disc = parts.get("disc", np.zeros(m))
+    return [_label(n, {c: fr[c][j] for c in (R, Y, T)}, axle[j], wheel[j], disc[j]) for j in range(m)]
+
+
+def classify_legacy(ops: HarmonicOperators, n: int, U: np.ndarray, part_mass: dict) -> list:
+    """``classify`` one vector at a time (strategy "legacy", for the benchmark)."""
     comp = np.arange(ops.basis.N) % 3
     Mh = ops.Mh
     labels = []
@@ -121,48 +259,79 @@ def classify(ops: HarmonicOperators, n: int, U: np.ndarray, part_mass: dict) -> 
         tot = u @ (Mh @ u)
         fr = {c: (u * (comp == c)) @ (Mh @ (u * (comp == c))) / tot for c in (R, Y, T)}
         parts = {name: u @ (Mp @ u) / tot for name, Mp in part_mass.items()}
-        axle = parts.get("axle", 1.0)
-        wheel = parts.get("wheel", 0.0)
-        disc = parts.get("disc", 0.0)
-        local = "wheel" if wheel >= disc else "disc"
-        if n == 0:
-            if fr[T] > 0.5:
-                lab = "torsion"
-            elif axle > 0.5:
-                lab = "axial" if fr[Y] >= fr[R] else "radial"
-            else:
-                lab = ("umbrella" if fr[Y] >= fr[R] else "radial") if local == "wheel" else \
-                      ("disc_umbrella" if fr[Y] >= fr[R] else "disc_radial")
-        elif n == 1:
-            if axle > 0.1:
-                lab = "bending"
-            else:
-                lab = local + ("_axial" if fr[Y] >= fr[R] + fr[T] else "_radial")
-        else:
-            lab = local + ("_axial" if fr[Y] >= fr[R] + fr[T] else "_radial")
-        labels.append(lab)
+        labels.append(_label(n, fr, parts.get("axle", 1.0), parts.get("wheel", 0.0), parts.get("disc", 0.0)))
     return labels
 
 
-def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int = 40, progress=None) -> ModeSet:
+#: strategies of ``solve_modes``: "planned" (default) and "legacy" (the solver of 2026-12-13)
+STRATEGIES = ("planned", "legacy")
+#: first-guess table of the flexible count per harmonic n = 0, 1, 2, 3, >= 4, made for the
+#: 100-mode default model (94 flexible units; cut ~2.7 kHz: 16, 18, 11, ... below it)
+_FIRST_GUESS = (22, 22, 14, 12, 8)
+_FIRST_GUESS_UNITS = 94
+
+
+def _first_count(n, n_flex, flex, f_cut, legacy=False):
+    """Flexible count first asked of harmonic n. Legacy: the table. Planned: the table scaled
+    by (n_flex / 94)^0.8 (the counts below the cut grew as 1.45-1.72 for 94 -> 194 units), and for
+    n >= 4 at most the previous harmonic's count below the running cut plus 3 (the lowest modes
+    rise with n, so a harmonic has fewer modes below a frequency than the one before)."""
+    cap = n_flex if n == 0 else n_flex // 2 + 1
+    table = _FIRST_GUESS[min(n, 4)]
+    if legacy:
+        return int(max(6, min(cap, table)))
+    k = int(np.ceil(table * max(1.0, (n_flex / _FIRST_GUESS_UNITS) ** 0.8)))
+    if n >= 4 and np.isfinite(f_cut) and (n - 1) in flex:
+        k = min(k, int(np.count_nonzero(flex[n - 1][0] <= f_cut)) + 3)
+    return int(max(6, min(cap, k)))
+
+
+def _more_count(k_asked, f, f_cut, legacy=False):
+    """Flexible count asked again of a harmonic whose computed modes f all lie below f_cut.
+    Legacy: 1.5 k + 2. Planned: the count extrapolated to f_cut by N(f) ~ f^2 (2-D Weyl growth,
+    an over-estimate for the beam- and plate-like families, N ~ f^1/2 and ~ f), times 1.1, + 3."""
+    if legacy or len(f) == 0:
+        return int(1.5 * k_asked) + 2
+    k = int(np.ceil(1.1 * len(f) * (f_cut / f[-1]) ** 2)) + 3
+    return max(k, k_asked + 4)
+
+
+def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int = 40, progress=None,
+                strategy: str = "planned") -> ModeSet:
     """First ``n_modes`` free-free 3-D modes (6 rigid first, then flexible by frequency), with
     cos/sin pairs kept whole (the count may exceed n_modes by one to keep a pair).
 
     ``n_modes`` = 6 gives the rigid-only model. Harmonics are added until the lowest flexible
     frequency of harmonic n exceeds the highest kept frequency (the lowest mode of each n rises
     with n for a wheelset: wheel and disc modes stiffen with the number of nodal diameters; two
-    consecutive harmonics above the cut are required before stopping).
+    consecutive harmonics above the cut are required before stopping). A harmonic whose computed
+    modes all lie below the cut is asked again for more, until one lies above it.
+
+    ``strategy``: "planned" (default; see the module docstring: one factorisation per harmonic,
+    one BLAS thread, counts that follow n_modes, reproducible start and sign) or "legacy" (the
+    solver of 2026-12-13). Both give the same modes to the eigen-solver tolerance; the
+    harmonics solved past the cut may differ (the stopping test uses the running cut).
     """
     if not isinstance(n_modes, (int, np.integer)) or n_modes < 6:
         raise ValueError(f"n_modes = {n_modes!r}: allowed range integer >= 6 (6 = rigid wheelset)")
+    if strategy not in STRATEGIES:
+        raise ValueError(f"strategy = {strategy!r}: allowed {STRATEGIES}")
+    legacy = strategy == "legacy"
     t0 = time.perf_counter()
     n_flex = n_modes - 6
     flex = {}  # n -> (freq_hz array, U)
     kreq = {}
+    problems = {}  # n -> HarmonicEigenproblem of a harmonic that may be asked again
     rigid = {n: rigid_vectors(ops, n) for n in (0, 1)}
 
     def flexible(n, k):
-        w, U = solve_harmonic(ops, n, k + (2 if n <= 1 else 0))
+        k = k + (2 if n <= 1 else 0)
+        if legacy:
+            w, U = solve_harmonic_legacy(ops, n, k)
+        else:
+            if n not in problems:
+                problems[n] = HarmonicEigenproblem(ops, n)
+            w, U = problems[n].lowest(k)
         f = np.sqrt(np.abs(w)) / (2 * np.pi)
         keep = f > RIGID_TOL_HZ
         U = U[:, keep]
@@ -172,6 +341,8 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
             Mn = ops.mass(n)
             U = U - Rv @ (Rv.T @ (Mn @ U))
             U = U / np.sqrt(np.einsum("ij,ij->j", U, Mn @ U))
+            if not legacy:
+                U = sign_normalised(U)
         return f, U
 
     def cut_frequency():
@@ -186,20 +357,24 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
                 return fi
         return np.inf
 
+    def release_complete(f_cut):
+        # the cut only falls as modes are added, so a harmonic with a mode above it is complete
+        for n in list(problems):
+            if len(flex[n][0]) == 0 or flex[n][0][-1] > f_cut:
+                del problems[n]
+
     if n_flex == 0:
         f_cut = -np.inf
     else:
         n = 0
         above = 0
         while n <= n_harmonics_max:
-            # first guess of the count below the cut (~2.7 kHz for 100 modes of the default wheelset:
-            # 16 for n = 0, 18 for n = 1, 11 for n = 2, ...); enlarged below if too small
-            k = int(max(6, min(n_flex if n == 0 else n_flex // 2 + 1, (22, 22, 14, 12, 8)[min(n, 4)])))
-            kreq[n] = k
-            flex[n] = flexible(n, k)
+            kreq[n] = _first_count(n, n_flex, flex, cut_frequency(), legacy)
+            flex[n] = flexible(n, kreq[n])
             if progress is not None:
                 progress.update(1)
             f_cut = cut_frequency()
+            release_complete(f_cut)
             if n >= 2 and (len(flex[n][0]) == 0 or flex[n][0][0] > f_cut):
                 above += 1
                 if above >= 2:
@@ -214,10 +389,12 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
             f_cut = cut_frequency()
             for n, (f, _) in list(flex.items()):
                 if len(f) and f[-1] <= f_cut and kreq[n] < 400:
-                    kreq[n] = int(1.5 * kreq[n]) + 2
+                    kreq[n] = _more_count(kreq[n], f, f_cut, legacy)
                     flex[n] = flexible(n, kreq[n])
                     changed = True
+            release_complete(cut_frequency())
         f_cut = cut_frequency()
+        problems.clear()
 
     # ---- assemble the 3-D list: rigid first, then flexible units sorted by frequency
     harmonic, cls, column, freqs, types = [], [], [], [], []
@@ -242,7 +419,8 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
                 units.append((fi, n, j))
     units.sort()
     part_mass = _part_mass_matrices(ops)
-    labels = {n: classify(ops, n, U, part_mass) for n, (f, U) in flex.items()}
+    label = classify_legacy if legacy else classify
+    labels = {n: label(ops, n, U, part_mass) for n, (f, U) in flex.items()}
     for fi, n, j in units:
         U = flex[n][1]
         vectors.setdefault(n, [])
@@ -255,6 +433,7 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
                  frequencies_hz=np.array(freqs), types=types, n_rigid=6, rigid_names=rigid_names)
     ms.timings["eigensolve_s"] = time.perf_counter() - t0
     ms.timings["harmonics_solved"] = sorted(flex)
+    ms.timings["requested_counts"] = dict(kreq)
     return ms
 
 
@@ -366,9 +545,10 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
                          sections=DEFAULT_SECTIONS, n_section_points: int = 72,
                          flexible_damping_ratio: float = 0.01, n_static_harmonics: int = 4,
                          n_shape_plots: int = 8,
-                         progress=None):
+                         progress=None, eigen_strategy: str = "planned"):
     """Build the WheelsetModalModel from scratch (no cache): mesh, operators, modes, projections,
-    point rows, stress modes and the static stress check. Returns (model, ModeSet)."""
+    point rows, stress modes and the static stress check. Returns (model, ModeSet).
+    ``eigen_strategy``: see ``solve_modes`` ("legacy" only for the benchmark of the old solver)."""
     from fe_import.meridian import DEFAULT_ELEMENT_SIZE_M, build_meridian_mesh
     from fe_import.harmonic import assemble_harmonic_operators
     from fe_import.modal_model import WheelsetModalModel
@@ -389,7 +569,7 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
         bar.close()
     tm.update(ops.timings)
     bar = progress("eigen-solve (harmonics)", None) if progress else None
-    ms = solve_modes(ops, n_modes, progress=bar)
+    ms = solve_modes(ops, n_modes, progress=bar, strategy=eigen_strategy)
     if bar is not None:
         bar.close()
     tm["eigensolve_s"] = ms.timings["eigensolve_s"]
