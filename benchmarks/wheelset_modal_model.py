@@ -1,9 +1,16 @@
 """Benchmark: build the default wheelset modal model (100 modes) from scratch and from cache.
 
     python benchmarks/wheelset_modal_model.py [--modes N] [--element-size H]
+    python benchmarks/wheelset_modal_model.py --cold-start [--modes 200] [--repeat R]
 
 Prints the time of each stage (mesh, each operator's assembly, eigen-solve, projections, stress
 modes, static stress) and of a cache load. Uses a private temporary cache directory.
+
+``--cold-start``: the cold build of the model the default run needs (200 modes: 100 kept + the
+static correction from the rest), ``fe_import.modes.assemble_modal_model`` from scratch (no
+cache), with the eigen-solver of 2026-12-13 ("legacy") and the current one ("planned"),
+interleaved R times in one process so that both see the same machine load; then the agreement
+of the two models (mode order, labels, frequencies).
 """
 import argparse
 import os
@@ -11,27 +18,87 @@ import platform
 import sys
 import tempfile
 import time
+from datetime import datetime, timezone
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+import numpy as np  # noqa: E402
 
 from fe_import.analysis import build_modal_model  # noqa: E402
 from fe_import.geometry import WheelsetGeometry  # noqa: E402
 
+STAGES = ("mesh_s", "assembly_s", "eigensolve_s", "projections_s", "static_stress_s")
+
+
+def machine_line():
+    return (f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+            f"load average {os.getloadavg()[0]:.1f}, {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC")
+
+
+def stages(md):
+    tm = md["timings_s"]
+    out = {"mesh_s": tm["mesh_s"], "assembly_s": sum(v for k, v in tm.items() if k.startswith("assemble_")),
+           "eigensolve_s": tm["eigensolve_s"], "projections_s": tm["projections_s"] + tm["stress_modes_s"],
+           "static_stress_s": tm["static_stress_s"]}
+    return out
+
+
+def cold_start(n_modes, repeat):
+    from fe_import.modes import assemble_modal_model
+    print(machine_line())
+    rows, models = [], {}
+    for r in range(repeat):
+        for strategy in ("legacy", "planned"):
+            load0 = os.getloadavg()[0]
+            t0 = time.perf_counter()
+            model, ms = assemble_modal_model(WheelsetGeometry(), n_modes, eigen_strategy=strategy)
+            total = time.perf_counter() - t0
+            st = stages(model.metadata)
+            rows.append((r, strategy, total, st, load0, os.getloadavg()[0]))
+            models[strategy] = model
+            print(f"  run {r} {strategy:8s} total {total:7.1f} s  " +
+                  "  ".join(f"{k[:-2]} {v:6.1f}" for k, v in st.items()) +
+                  f"  (load {load0:.1f} -> {os.getloadavg()[0]:.1f}; harmonics "
+                  f"{model.metadata['harmonics_solved'][-1] + 1})", flush=True)
+    for strategy in ("legacy", "planned"):
+        t = [row[2] for row in rows if row[1] == strategy]
+        e = [row[3]["eigensolve_s"] for row in rows if row[1] == strategy]
+        print(f"{strategy:8s} cold build: median {np.median(t):.1f} s (min {min(t):.1f}, max {max(t):.1f}); "
+              f"eigen-solve median {np.median(e):.1f} s")
+    ratio = [a[2] / b[2] for a, b in zip(rows[0::2], rows[1::2])]
+    print(f"legacy / planned per interleaved pair: {', '.join(f'{x:.2f}' for x in ratio)}")
+    a, b = models["planned"], models["legacy"]
+    same = (a.n_modes == b.n_modes and np.array_equal(a.nodal_diameters, b.nodal_diameters)
+            and np.array_equal(a.harmonic_class, b.harmonic_class) and a.mode_types == b.mode_types)
+    flex = np.arange(a.n_modes) >= a.n_rigid
+    d = np.max(np.abs(a.frequencies_hz[flex] / b.frequencies_hz[flex] - 1))
+    print(f"same modes, order, classes and labels: {same}; frequencies max relative difference {d:.2e}")
+    sa = a.metadata["static_stress"]["body_midway_discs"]
+    sb = b.metadata["static_stress"]["body_midway_discs"]
+    print(f"static stress modal amplitude: planned {sa['modal_amplitude_mpa']:.6f} MPa, "
+          f"legacy {sb['modal_amplitude_mpa']:.6f} MPa")
+    print(machine_line())
+
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--modes", type=int, default=100)
+    p.add_argument("--modes", type=int, default=None)
     p.add_argument("--element-size", type=float, default=None)
+    p.add_argument("--cold-start", action="store_true", help="legacy vs planned eigen-solver, cold build")
+    p.add_argument("--repeat", type=int, default=1)
     a = p.parse_args()
+    if a.cold_start:
+        cold_start(a.modes or 200, a.repeat)
+        return
+    n_modes = a.modes or 100
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        m = build_modal_model(WheelsetGeometry(), n_modes=a.modes, element_size_m=a.element_size, cache_dir=d)
+        m = build_modal_model(WheelsetGeometry(), n_modes=n_modes, element_size_m=a.element_size, cache_dir=d)
         t_build = time.perf_counter() - t0
         t0 = time.perf_counter()
-        m2 = build_modal_model(WheelsetGeometry(), n_modes=a.modes, element_size_m=a.element_size, cache_dir=d)
+        m2 = build_modal_model(WheelsetGeometry(), n_modes=n_modes, element_size_m=a.element_size, cache_dir=d)
         t_load = time.perf_counter() - t0
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.1f}")
+    print(machine_line())
     md = m.metadata
     print(f"mesh: {md['n_elements']} ElementQuad2 cells, {md['n_dofs_per_harmonic']} dofs per harmonic, "
           f"harmonics solved {md['harmonics_solved']}")

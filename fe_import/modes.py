@@ -117,9 +117,11 @@ class HarmonicEigenproblem:
     """K_n U = omega^2 M_n U of one harmonic on the axis-constrained dofs, with the LU of
     K_n - SHIFT M_n computed once (one BLAS thread) and reused by every ``lowest`` call.
 
-    ``lowest(k)`` runs ARPACK (scipy eigsh, shift-invert mode, sigma = SHIFT, which = "LM", default
-    ncv = 2k + 1: measured the cheapest, ARPACK converges on the lowest k within about ncv
-    solves) from a fixed pseudo-random start vector, so the result is reproducible.
+    ``lowest(k)`` runs ARPACK (scipy eigsh, shift-invert mode, sigma = SHIFT, which = "LM") with
+    ncv = max(20, 1.5 k + 1) Lanczos vectors (measured: 2-3 solves per eigenpair whatever ncv;
+    for k = 42, 1.5 k + 1 took 0.8 of the time of scipy's default 2 k + 1 and 2.5 k + 1 took 1.3,
+    the orthogonalisation growing with ncv) from a fixed pseudo-random start vector, so the
+    result is reproducible.
     Accuracy (ARPACK_TOL = tol): |theta - theta*| <= tol |theta| for theta = 1/(lambda - SHIFT),
     i.e. (lambda - SHIFT) relatively to tol, and sin(angle(u, u*)) <= tol theta / gap_theta.
     """
@@ -150,7 +152,8 @@ class HarmonicEigenproblem:
         op = spla.LinearOperator(self.K.shape, matvec=self._solve, dtype=float)
         v0 = np.random.default_rng(_SEED + self.n).uniform(-1.0, 1.0, self.size)
         with _one_blas_thread():
-            w, x = spla.eigsh(self.K, k=k, M=self.M, sigma=SHIFT, OPinv=op, which="LM", tol=ARPACK_TOL, v0=v0)
+            w, x = spla.eigsh(self.K, k=k, M=self.M, sigma=SHIFT, OPinv=op, which="LM", tol=ARPACK_TOL, v0=v0,
+                              ncv=min(self.size, max(20, int(1.5 * k) + 1)))
         order = np.argsort(w)
         w, x = w[order], x[:, order]
         U = self.T @ x
@@ -316,7 +319,13 @@ def solve_modes(ops: HarmonicOperators, n_modes: int = 100, n_harmonics_max: int
         raise ValueError(f"n_modes = {n_modes!r}: allowed range integer >= 6 (6 = rigid wheelset)")
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy = {strategy!r}: allowed {STRATEGIES}")
-    legacy = strategy == "legacy"
+    if strategy == "legacy":
+        return _solve_modes(ops, n_modes, n_harmonics_max, progress, legacy=True)
+    with _one_blas_thread():  # also the rigid projections and classification (small dense products)
+        return _solve_modes(ops, n_modes, n_harmonics_max, progress, legacy=False)
+
+
+def _solve_modes(ops, n_modes, n_harmonics_max, progress, legacy):
     t0 = time.perf_counter()
     n_flex = n_modes - 6
     flex = {}  # n -> (freq_hz array, U)
