@@ -557,7 +557,20 @@ def assemble_modal_model(geometry, n_modes: int = 100, element_size_m: float = N
                          progress=None, eigen_strategy: str = "planned"):
     """Build the WheelsetModalModel from scratch (no cache): mesh, operators, modes, projections,
     point rows, stress modes and the static stress check. Returns (model, ModeSet).
-    ``eigen_strategy``: see ``solve_modes`` ("legacy" only for the benchmark of the old solver)."""
+    ``eigen_strategy``: see ``solve_modes`` ("legacy" only for the benchmark of the old solver:
+    then also the caller's BLAS threads throughout). Otherwise the whole build runs with one BLAS
+    thread: its dense products are tall and thin (dofs x modes), and a second OpenBLAS thread
+    on the shared 2-core machine made the projections vary from 0.3 to 4 s."""
+    import contextlib
+    ctx = contextlib.nullcontext() if eigen_strategy == "legacy" else _one_blas_thread()
+    with ctx:
+        return _assemble_modal_model(geometry, n_modes, element_size_m, sections, n_section_points,
+                                     flexible_damping_ratio, n_static_harmonics, n_shape_plots, progress,
+                                     eigen_strategy)
+
+
+def _assemble_modal_model(geometry, n_modes, element_size_m, sections, n_section_points, flexible_damping_ratio,
+                          n_static_harmonics, n_shape_plots, progress, eigen_strategy):
     from fe_import.meridian import DEFAULT_ELEMENT_SIZE_M, build_meridian_mesh
     from fe_import.harmonic import assemble_harmonic_operators
     from fe_import.modal_model import WheelsetModalModel
