@@ -8,14 +8,19 @@ with minimum-degree ordering on A^T + A, symmetric mode). ARPACK stops when the 
 Ritz pair of the shift-inverted operator is below ARPACK_TOL times its Ritz value, so the
 eigenvalue lambda - SHIFT is relatively accurate to ARPACK_TOL (better in practice: the error of
 a Rayleigh quotient is quadratic in the residual) and an eigenvector to ARPACK_TOL times the
-ratio of its Ritz value to the gap to the next one (``HarmonicEigenproblem``).
+ratio of its Ritz value to the gap to the next one (``HarmonicEigenproblem``). That is ARPACK's
+own (Lanczos) residual in the M norm; the a-posteriori bound ||M x - theta A x||_{A^-1} / ||x||_A
+(A = K_n - SHIFT M_n) measured on the default 200-mode model is at most 8e-10 of theta for
+n = 0, 1 and 2e-11 for n >= 2, with either strategy; the mesh-discretisation error of the
+frequencies is ~1e-3.
 
 How the harmonics are solved (``solve_modes``, default strategy "planned"):
   * one ``HarmonicEigenproblem`` per harmonic: K_n, M_n and the LU of K_n - SHIFT M_n are built
     once and reused when more eigenpairs of that harmonic are asked for;
-  * the eigen-solves run with one BLAS thread (threadpoolctl): ARPACK's orthogonalisation and
-    SuperLU's triangular solves are dgemv-sized, and two OpenBLAS threads on a loaded 2-core
-    machine made a harmonic 5-7 times slower (benchmarks/README.md, "Cold start");
+  * the eigen-solves (and the whole ``assemble_modal_model``) run with one BLAS thread
+    (threadpoolctl): ARPACK's orthogonalisation and SuperLU's triangular solves are dgemv-sized,
+    and two OpenBLAS threads on a loaded 2-core machine made a harmonic 5-7 times slower
+    (benchmarks/README.md, "Cold start");
   * the count asked of each harmonic follows the requested mode count (the first-guess table of
     the 100-mode model scaled by the count of flexible units, and for n >= 4 the previous
     harmonic's count below the running cut plus a margin), and a harmonic found incomplete asks
