@@ -187,3 +187,29 @@ def test_planned_strategy_asking_again_gives_the_legacy_modes(coarse_wheelset_bo
     flex = np.arange(a.n_modes) >= a.n_rigid
     lam_a, lam_b = (2 * np.pi * a.frequencies_hz[flex]) ** 2, (2 * np.pi * b.frequencies_hz[flex]) ** 2
     np.testing.assert_array_less(np.abs(theta_of(lam_a) - theta_of(lam_b)), SAFETY * 2 * TOL * theta_of(lam_b))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [1, 2])
+def test_wheelset_harmonic_matches_dense_lapack(n):
+    """As the cylinder test, on a coarse wheelset harmonic (h = 0.06 m, ~5700 dofs, dense LAPACK
+    ~1 min): its left/right wheel pairs are near-degenerate, so the cluster comparison is used."""
+    ops = assemble_harmonic_operators(build_meridian_mesh(WheelsetGeometry(), 0.06), with_prestress=False)
+    prob = modes.HarmonicEigenproblem(ops, n)
+    k = 16
+    lam, U = prob.lowest(k)
+    M = prob.M.toarray()
+    A = (prob.K - modes.SHIFT * prob.M).toarray()
+    th_all, X = sla.eigh(M, A, subset_by_index=[M.shape[0] - (k + 5), M.shape[0] - 1])
+    th_all, X = th_all[::-1], X[:, ::-1]
+    th_ref, X = th_all[:k], X[:, :k]
+    res = prob.M @ X - th_ref * (A @ X)
+    err_ref = np.sqrt(np.einsum("ij,ij->j", res, prob._lu.solve(res)) / np.einsum("ij,ij->j", X, A @ X))
+    lam_ref = modes.SHIFT + 1.0 / th_ref
+    Uref = prob.T @ X
+    Mn = ops.mass(n)
+    Uref = Uref / np.sqrt(np.einsum("ij,ij->j", Uref, Mn @ Uref))
+    flex = np.sqrt(np.abs(lam_ref)) / (2 * np.pi) > modes.RIGID_TOL_HZ
+    err_theta = TOL * th_ref + err_ref
+    assert_same_eigenpairs(lam[flex], U[:, flex], lam_ref[flex], Uref[:, flex], Mn, err_theta[flex],
+                           all_theta=th_all)
