@@ -60,7 +60,15 @@ def run_variant(name, run_in_m, length_m, tracks, extra=(), case_file="harmonic_
         sim.build = build_rows_per_step
     result = sim.run()
     s = summarise(result)
+    # the same maxima as the plain sample maximum (before app.post.peaks), to show what the
+    # sub-sample estimate buys at each step
+    import numpy as np
+    m = result.analysis_mask()
+    q_sampled = float(result.contact_force_n[m].max())
+    mp = result.reported_material_point()
+    ks_sampled = s["k_sigma"] * float(np.max(np.abs(mp.stress_pa))) / mp.max_abs_pa if s["k_sigma"] else None
     return {"name": name, "k_q": s["k_q"], "k_sigma": s["k_sigma"], "q_max_n": s["q_max_n"],
+            "k_q_sampled": s["k_q"] * q_sampled / s["q_max_n"], "k_sigma_sampled": ks_sampled,
             "dynamic_s": sim.timings["dynamic_s"], "total_s": result.wall_time_s, "steps": result.n_steps,
             "timings": dict(sim.timings), "solver": result.metadata["solver"]}
 
@@ -92,8 +100,8 @@ def main(argv=None):
     elif args.reference:
         ref = dict(zip(("k_q", "k_sigma", "q_max_n"), (float(v) for v in args.reference.split(","))))
         ref_name = "--reference"
-    else:
-        fine = min((r for r in rows if r["name"].startswith("ga")), key=lambda r: parse_variant(r["name"])[1])
+    else:  # the finest generalized-alpha run, else the finest run
+        fine = min([r for r in rows if r["name"].startswith("ga")] or rows, key=lambda r: parse_variant(r["name"])[1])
         ref, ref_name = fine, fine["name"]
     base_time = by["ga"]["dynamic_s"] if "ga" in by else rows[0]["dynamic_s"]  # ratios to ga, else to the first
     print(f"machine: {platform.node()} {platform.machine()}, python {platform.python_version()}, "
@@ -112,6 +120,11 @@ def main(argv=None):
               f"{r['k_sigma']:.5f} | {d['k_sigma']:+.3f} % | {r['q_max_n']:.0f} | {d['q_max_n']:+.3f} % | "
               f"{r['dynamic_s'] / base_time:.3f} | {r['dynamic_s'] / r['steps'] * 1e3:.3f} | {ev:.2f} | "
               f"{r['total_s']:.1f} |")
+    print("plain sample maxima (no sub-sample estimate):")
+    for r in rows:
+        dq = (r["k_q_sampled"] - ref["k_q"]) / ref["k_q"] * 100
+        ds = (r["k_sigma_sampled"] - ref["k_sigma"]) / ref["k_sigma"] * 100 if r["k_sigma_sampled"] else float("nan")
+        print(f"  {r['name']}: k_Q {r['k_q_sampled']:.5f} ({dq:+.3f} %), k_sigma {r['k_sigma_sampled']:.5f} ({ds:+.3f} %)")
     for r in rows:
         tm = r["timings"]
         print(f"  {r['name']}: " + ", ".join(f"{k} {v:.2f}" for k, v in tm.items()) + f", total {r['total_s']:.2f} s")

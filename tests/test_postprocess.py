@@ -153,3 +153,71 @@ def test_loss_of_contact_duration():
     assert all(np.all(F[(t >= a) & (t <= b)] == 0.0) for a, b in loc.intervals)
     none = loss_of_contact(F + 1e5, t)
     assert not none.occurred and none.duration_s == 0.0
+
+
+# --- sub-sample peak estimate (app.post.peaks) ------------------------------------------------
+def _sum_of_sinusoids_cases(n_cases=60, seed=3):
+    """Random-phase sums of three sinusoids (1389, 2700, 400 Hz: the corrugation response, a
+    wheelset mode, a slow component) whose global maximum lies inside [0.5, 4.5] ms of a 5 ms
+    record, with the analytic maximum found by Newton on x'(t) = 0 from a fine grid."""
+    F = np.array([1389.0, 2700.0, 400.0])
+    A = np.array([1.0, 0.3, 0.2])
+    w = 2 * np.pi * F
+    rng = np.random.default_rng(seed)
+    out = []
+    tt = np.linspace(0.0, 5e-3, 20001)
+    while len(out) < n_cases:
+        ph = rng.uniform(0, 2 * np.pi, 3)
+        y = (A * np.cos(np.outer(tt, w) + ph)).sum(axis=1)
+        i = int(np.argmax(y))
+        if not 0.5e-3 < tt[i] < 4.5e-3:
+            continue
+        t = tt[i]
+        for _ in range(30):  # Newton on x' = 0: quadratic convergence to round-off
+            d1 = -(A * w * np.sin(w * t + ph)).sum()
+            d2 = -(A * w ** 2 * np.cos(w * t + ph)).sum()
+            t -= d1 / d2
+        out.append((ph, float((A * np.cos(w * t + ph)).sum()), w, A))
+    return out
+
+
+def test_sampled_maximum_converges_at_fourth_order_on_sums_of_sinusoids():
+    from app.post.peaks import sampled_maximum
+
+    cases = _sum_of_sinusoids_cases()
+    rng = np.random.default_rng(4)
+    hs = [4e-5, 2e-5, 1e-5, 5e-6]
+    err_est, err_sample = [], []
+    for h in hs:
+        e1 = e0 = 0.0
+        for ph, true, w, A in cases:
+            t = np.arange(rng.uniform(0, h), 5e-3, h)
+            x = (A * np.cos(np.outer(t, w) + ph)).sum(axis=1)
+            e1 = max(e1, abs(sampled_maximum(x) - true))
+            e0 = max(e0, true - x.max())
+        err_est.append(e1)
+        err_sample.append(e0)
+    rate = np.log2(np.array(err_est[:-1]) / np.array(err_est[1:]))
+    rate0 = np.log2(np.array(err_sample[:-1]) / np.array(err_sample[1:]))
+    # cubic interpolation: error C h^4 (rate 4; measured 3.9-4.0 here); the sample maximum: h^2.
+    # The worst case over random phases fluctuates with the sample offsets, so the rate is
+    # checked to +-0.5 and the size against the sample maximum's (x 1/20 from h = 2e-5 s on)
+    assert np.all(rate > 3.5), rate
+    assert np.all(np.abs(rate0 - 2) < 0.5), rate0
+    assert all(e < s / 20 for e, s in zip(err_est[1:], err_sample[1:]))
+    # never below the samples, and exact for a parabola (a cubic reproduces it)
+    x = 1.0 - (np.arange(20) * 0.1 - 0.93) ** 2
+    assert sampled_maximum(x) == pytest.approx(1.0, abs=1e-14)
+    assert sampled_maximum(x) >= x.max()
+
+
+def test_sampled_maximum_edge_cases():
+    from app.post.peaks import sampled_maximum, sampled_maximum_abs
+
+    assert sampled_maximum([1.0, 2.0, 3.0]) == 3.0  # too short: the sample maximum
+    assert sampled_maximum(np.arange(10.0)) == 9.0  # maximum at the end: not extrapolated
+    assert sampled_maximum(np.zeros(10)) == 0.0  # flat: no peak to refine
+    # minimum at a sample: max |x| = 1 at the centre; the one-sided cubic is off by at most its
+    # interpolation error max|x^(4)| h^4 / 24 * max|s (s^2 - 1)(s - 2)| ~ 2.6e-7 at h = 0.05
+    x = -np.cos(np.linspace(-1, 1, 41))
+    assert sampled_maximum_abs(x) == pytest.approx(1.0, abs=1e-6)

@@ -2,7 +2,8 @@
 
 - k_Q = Q_d,max / Q_s (contact force, per wheel and overall = max over wheels),
   k_sigma = sigma_d,max / sigma_s,max (max |sigma| of the material point over the static
-  reference), each compared with EN 13103's dynamic factor 1.25 (reference-data.md 6: the
+  reference); the maxima are sub-sample estimates (app.post.peaks: a cubic through the four
+  samples around each local maximum, O(h^4), instead of the sample maximum's O(h^2)), each compared with EN 13103's dynamic factor 1.25 (reference-data.md 6: the
   standard's vertical journal load is 1.25 x static).
 - One-sided amplitude spectrum: A(f_k) = (2 / sum w) |sum_n w_n x_n exp(-2 pi i k n / N)| (1 x at
   f = 0 and at Nyquist), with the window w (Hann by default) and the mean removed by default.
@@ -23,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from fe_import.errors import InputError
+
+from app.post.peaks import sampled_maximum, sampled_maximum_abs
 
 EN13103_DYNAMIC_FACTOR = 1.25
 
@@ -71,17 +74,18 @@ def force_factor(contact_force_n, q_static_n) -> tuple[list[DynamicFactor], Dyna
         raise SignalError("contact_force_n or q_static_n contains NaN or inf")
     if np.any(qs <= 0):
         raise SignalError(f"q_static_n = {q_static_n!r} must be > 0")
-    per = [DynamicFactor(float(F[:, i].max() / qs[i]), float(F[:, i].max()), float(qs[i])) for i in range(F.shape[1])]
+    peaks = [sampled_maximum(F[:, i]) for i in range(F.shape[1])]
+    per = [DynamicFactor(peaks[i] / float(qs[i]), peaks[i], float(qs[i])) for i in range(F.shape[1])]
     return per, max(per, key=lambda d: d.value)
 
 
 def stress_factor(material_point_stress_pa, sigma_static_max_pa) -> DynamicFactor:
-    """k_sigma = max |sigma(t)| / sigma_s,max."""
+    """k_sigma = max |sigma(t)| (sub-sample estimate) / sigma_s,max."""
     s = _signal_1d("material_point_stress_pa", material_point_stress_pa)
     ss = float(sigma_static_max_pa)
     if not (ss > 0 and math.isfinite(ss)):
         raise SignalError(f"sigma_static_max_pa = {sigma_static_max_pa!r} must be finite and > 0")
-    m = float(np.max(np.abs(s)))
+    m = sampled_maximum_abs(s)
     return DynamicFactor(m / ss, m, ss)
 
 
