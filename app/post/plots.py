@@ -6,6 +6,12 @@ take the material-point analysis from the result, which computes it once).
 - plot_stress_vs_angle: material-point sigma_yy vs wheelset rotation angle (worst point by default).
 - plot_spectra: one-sided amplitude spectra of the contact force and the material-point stress,
   with resonance frequencies marked by labelled vertical lines.
+
+Long histories are drawn through their min/max envelope (``envelope``): the samples are cut into
+at most ENVELOPE_BUCKETS consecutive buckets and each bucket is drawn as its minimum and its
+maximum in time order, so every extreme of the signal stays on the picture (a figure 9 in wide at
+120 dpi has ~1000 pixel columns; 2000 buckets put two or more per column), and the spectra are
+drawn up to their x-limit only. This changes what Agg has to rasterise, not the picture.
 """
 from __future__ import annotations
 
@@ -19,6 +25,42 @@ import numpy as np  # noqa: E402
 
 from app.post import dynamic_factors as dfm  # noqa: E402
 from app.post import stresses as stm  # noqa: E402
+
+
+#: a history longer than twice this is drawn as the min/max of this many buckets (see module doc)
+ENVELOPE_BUCKETS = 2000
+
+
+def envelope(x, y, buckets: int = ENVELOPE_BUCKETS):
+    """(x, y) to draw: unchanged when len(y) <= 2 buckets, else for each of ``buckets`` runs of
+    consecutive samples its minimum and its maximum, in the order they occur (x of the sample
+    each came from)."""
+    x, y = np.asarray(x), np.asarray(y)
+    n = y.size
+    if n <= 2 * buckets:
+        return x, y
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    lo = np.minimum.reduceat(y, edges[:-1])
+    hi = np.maximum.reduceat(y, edges[:-1])
+    # positions of the extremes inside each bucket (argmin/argmax per segment)
+    seg = np.repeat(np.arange(buckets), np.diff(edges))
+    i_lo = _segment_arg(y, seg, lo, edges)
+    i_hi = _segment_arg(y, seg, hi, edges)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    idx = np.column_stack([first, second]).ravel()
+    return x[idx], y[idx]
+
+
+def _segment_arg(y, seg, target, edges):
+    """Index of the first sample of each bucket equal to the bucket's target value."""
+    hit = np.flatnonzero(y == target[seg])
+    first = np.full(target.size, -1)
+    # the first hit of each bucket: hits are sorted, so the first occurrence per bucket wins
+    b = seg[hit]
+    keep = np.concatenate([[True], b[1:] != b[:-1]])
+    first[b[keep]] = hit[keep]
+    return np.where(first >= 0, first, edges[:-1])
 
 
 def save_figure(fig, path, dpi: int = 120) -> Path:
@@ -38,13 +80,13 @@ def plot_force_vs_distance(result, path, wheels=None, title: str | None = None) 
     x = res.travelled_distance_m
     for name in names:
         i = res.wheel_names.index(name)
-        ax.plot(x, res.contact_force_n[:, i] / 1e3, lw=0.8, label=f"Q {name}")
+        ax.plot(*envelope(x, res.contact_force_n[:, i] / 1e3), lw=0.8, label=f"Q {name}")
     ax.axhline(float(np.mean(res.q_static_n)) / 1e3, color="k", lw=0.6, ls=":", label="static")
     ax.set_xlabel("travelled distance (m)")
     ax.set_ylabel("vertical contact force (kN)")
     ax2 = ax.twinx()
     i0 = res.wheel_names.index(names[0])
-    ax2.plot(x, res.irregularity_m[:, i0] * 1e6, color="0.5", lw=0.6, alpha=0.7, label=f"irregularity {names[0]}")
+    ax2.plot(*envelope(x, res.irregularity_m[:, i0] * 1e6), color="0.5", lw=0.6, alpha=0.7, label=f"irregularity {names[0]}")
     ax2.set_ylabel("irregularity r (um)")
     rmax = float(np.max(np.abs(res.irregularity_m[:, i0]))) * 1e6
     if rmax > 0:  # put the irregularity in the lower part of the axis, scaled to +-rmax
@@ -65,7 +107,7 @@ def plot_stress_vs_angle(result, path, theta0_rad: float | None = None, title: s
     mp = res.material_point(theta0_rad)
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ang = np.degrees(res.omega_rad_per_s * t)
-    ax.plot(ang, mp.stress_pa / 1e6, lw=0.8, label=f"material point theta0 = {np.degrees(mp.theta0_rad):.1f} deg")
+    ax.plot(*envelope(ang, mp.stress_pa / 1e6), lw=0.8, label=f"material point theta0 = {np.degrees(mp.theta0_rad):.1f} deg")
     if res.sigma_static_pa is not None:
         ss = stm.static_reference_stress(res.sigma_static_pa, res.section_angles_rad) / 1e6
         ax.axhline(ss, color="k", ls=":", lw=0.7, label=f"static +-{ss:.1f} MPa")
@@ -90,16 +132,22 @@ def plot_spectra(result, path, resonances_hz: dict | None = None, f_max_hz: floa
     has_stress = res.section_stress_pa is not None
     fig, axes = plt.subplots(2 if has_stress else 1, 1, figsize=(9, 6.5 if has_stress else 4), squeeze=False)
     ax = axes[0, 0]
+    def shown(f, A):  # the bins inside the x-limit (and the next one, so the line reaches it)
+        if not f_max_hz:
+            return envelope(f, A)
+        k = min(int(np.searchsorted(f, f_max_hz)) + 2, f.size)
+        return envelope(f[:k], A[:k])
+
     for i, name in enumerate(res.wheel_names):
         f, A = dfm.amplitude_spectrum(res.contact_force_n[m, i], dt)
-        ax.semilogy(f, np.maximum(A, 1e-3), lw=0.7, label=f"Q {name}")
+        ax.semilogy(*shown(f, np.maximum(A, 1e-3)), lw=0.7, label=f"Q {name}")
     ax.set_ylabel("force amplitude (N)")
     if has_stress:
         mp = res.reported_material_point()
         f, A = dfm.amplitude_spectrum(mp.stress_pa, dt)
         label = "worst material point" if res.material_point_angle_rad is None else \
             f"material point theta0 = {np.degrees(mp.theta0_rad):.1f} deg"
-        axes[1, 0].semilogy(f, np.maximum(A / 1e6, 1e-9), lw=0.7, color="C3", label=label)
+        axes[1, 0].semilogy(*shown(f, np.maximum(A / 1e6, 1e-9)), lw=0.7, color="C3", label=label)
         axes[1, 0].set_ylabel("stress amplitude (MPa)")
     for a in axes[:, 0]:
         for label, fr in resonances_hz.items():

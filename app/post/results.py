@@ -366,24 +366,35 @@ class RunResult:
             raise ResultsError("the result holds no section stresses")
         key = (None if theta0_rad is None else float(theta0_rad), criterion if theta0_rad is None else "chosen")
         if key not in self._material_points:
-            m = self.analysis_mask()
-            S, t = self.section_stress_pa[m], self.time_s[m]
             if theta0_rad is None:
-                mp = stm.worst_material_point(S, self.section_angles_rad, t, self.omega_rad_per_s, criterion=criterion,
-                                              maxima=self._maxima() if criterion == "max_abs" else None)
+                mp = stm.worst_material_point(None, None, None, None, criterion=criterion, field=self._field(),
+                                              extremes=self._extremes())
             else:
-                mp = stm.chosen_material_point(S, self.section_angles_rad, t, self.omega_rad_per_s, theta0_rad)
+                mp = stm.chosen_material_point(None, None, None, None, theta0_rad, field=self._field())
             self._material_points[key] = mp
         return self._material_points[key]
 
-    def _maxima(self):
-        """(theta0, max |sigma|) of the 720 candidate material points, computed once: the worst
-        point and the spread both read it."""
-        if "maxima" not in self._material_points:
+    def _field(self):
+        """The analysed section field prepared for material points (app.post.stresses.RotatingField),
+        once."""
+        if "field" not in self._material_points:
             m = self.analysis_mask()
-            self._material_points["maxima"] = stm.material_point_maxima(
-                self.section_stress_pa[m], self.section_angles_rad, self.time_s[m], self.omega_rad_per_s)
-        return self._material_points["maxima"]
+            self._material_points["field"] = stm.RotatingField(self.section_stress_pa[m], self.section_angles_rad,
+                                                               self.time_s[m], self.omega_rad_per_s)
+        return self._material_points["field"]
+
+    def _extremes(self):
+        """(theta0, max, min) of the 720 candidate material points, computed once in one pass: the
+        worst point by either criterion and the spread all read it."""
+        if "extremes" not in self._material_points:
+            self._material_points["extremes"] = stm.material_point_extremes(None, None, None, None,
+                                                                            field=self._field())
+        return self._material_points["extremes"]
+
+    def _maxima(self):
+        """(theta0, max |sigma|) of the 720 candidate material points (from _extremes)."""
+        cand, hi, lo = self._extremes()
+        return cand, np.maximum(hi, -lo)
 
     def material_point_spread(self) -> dict:
         """Peak |sigma| over the 720 material points: median and 90th percentile (Pa)."""
@@ -533,7 +544,7 @@ def summarise(result: RunResult, theta0_rad: float | None = None) -> dict:
         loc = dfm.loss_of_contact(F[:, i], t)
         loc_any |= loc.occurred
         loc_dur = max(loc_dur, loc.duration_s)
-        per_wheel[name] = {"k_q": per[i].value, "q_static_n": float(result.q_static_n[i]), "q_max_n": float(F[:, i].max()),
+        per_wheel[name] = {"k_q": per[i].value, "q_static_n": float(result.q_static_n[i]), "q_max_n": per[i].dynamic_max,
                            "q_min_n": float(F[:, i].min()), "q_pp_n": dfm.peak_to_peak(F[:, i]),
                            "loss_of_contact": loc.occurred, "loss_of_contact_duration_s": loc.duration_s,
                            "loss_of_contact_events": loc.n_events}
@@ -541,7 +552,7 @@ def summarise(result: RunResult, theta0_rad: float | None = None) -> dict:
     f_exc = result.excitation_frequency_hz
     if f_exc is not None and (t[-1] - t[0]) * f_exc >= 1.0:
         q_exc = dfm.excitation_amplitude(F[:, iw], t, f_exc)
-    out = {"k_q": overall.value, "q_static_n": overall.static, "q_max_n": float(F.max()), "q_min_n": float(F.min()),
+    out = {"k_q": overall.value, "q_static_n": overall.static, "q_max_n": max(p.dynamic_max for p in per), "q_min_n": float(F.min()),
            "q_pp_n": max(v["q_pp_n"] for v in per_wheel.values()), "loss_of_contact": bool(loc_any),
            "loss_of_contact_duration_s": float(loc_dur), "corrugation_depth_pp_m": result.corrugation_depth_pp_m,
            "excitation_frequency_hz": f_exc, "q_excitation_amplitude_n": q_exc, "wall_time_s": result.wall_time_s,

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from fe_import.errors import InputError
 
+from app.post.peaks import sampled_maximum
+
 
 class StressInputError(InputError):
     """Bad stress post-processing input."""
@@ -96,19 +98,38 @@ def _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_
     return D, m, n
 
 
-def _histories(D, m, n, theta0):
-    # (for even n the Nyquist coefficient is real, so Re(D_N e^{i N theta_0}) is its cosine part)
-    E = np.exp(1j * np.outer(m, theta0))
-    return np.real(D @ E)
+class RotatingField:
+    """The section field seen by the material points, prepared once: sigma(t, theta_0 + Omega t)
+    = Re sum_m D_m(t) e^{i m theta_0} = [Re D, -Im D](t) . [cos m theta_0; sin m theta_0], one real
+    matrix product for many material points (for even n the Nyquist coefficient is real, so its
+    sine part vanishes)."""
+
+    def __init__(self, section_stress_pa, angles_rad, time_s, omega_rad_per_s):
+        D, self.m, self.n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
+        self._P = np.ascontiguousarray(np.hstack([D.real, -D.imag]))
+
+    def histories(self, theta0) -> np.ndarray:
+        """(n_t, k) histories of the material points at initial angles theta0 (k,) (Pa)."""
+        a = np.outer(self.m, np.atleast_1d(np.asarray(theta0, dtype=float)))
+        return self._P @ np.vstack([np.cos(a), np.sin(a)])
+
+    def extremes(self, theta0, chunk: int = 90):
+        """(max, min) over time of each material point's history, theta0 (k,) (Pa): the sample
+        extremes (the candidates are ranked on them; the winner is refined, _result)."""
+        hi, lo = [], []
+        for i in range(0, len(theta0), chunk):
+            h = self.histories(theta0[i:i + chunk])
+            hi.append(h.max(axis=0))
+            lo.append(h.min(axis=0))
+        return np.concatenate(hi), np.concatenate(lo)
 
 
 def material_point_history(section_stress_pa, angles_rad, time_s, omega_rad_per_s, theta0_rad):
     """sigma(t, theta_0 + Omega t) for material points at initial angles theta0 (scalar or (k,)).
 
     Returns (n_t,) for a scalar theta0, else (n_t, k) (Pa)."""
-    D, m, n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
     th0 = np.asarray(theta0_rad, dtype=float)
-    out = _histories(D, m, n, np.atleast_1d(th0))
+    out = RotatingField(section_stress_pa, angles_rad, time_s, omega_rad_per_s).histories(np.atleast_1d(th0))
     return out[:, 0] if th0.ndim == 0 else out
 
 
@@ -127,72 +148,88 @@ class MaterialPointResult:
 
 
 def _result(theta0, hist, criterion) -> MaterialPointResult:
+    # extremes as sub-sample estimates (app.post.peaks, O(h^4)): the history is smooth in time
+    hi, lo = sampled_maximum(hist), -sampled_maximum(-hist)
     return MaterialPointResult(theta0_rad=float(np.mod(theta0, 2 * math.pi)), stress_pa=hist,
-                               max_abs_pa=float(np.max(np.abs(hist))), max_pa=float(hist.max()),
-                               min_pa=float(hist.min()), range_pa=float(np.ptp(hist)), criterion=criterion)
+                               max_abs_pa=max(hi, -lo), max_pa=hi, min_pa=lo, range_pa=hi - lo,
+                               criterion=criterion)
 
 
 def worst_material_point(section_stress_pa, angles_rad, time_s, omega_rad_per_s, criterion: str = "max_abs",
-                         n_candidates: int = 720, chunk: int = 90, maxima=None) -> MaterialPointResult:
+                         n_candidates: int = 720, chunk: int = 90, maxima=None, field=None,
+                         extremes=None) -> MaterialPointResult:
     """The material point (over n_candidates equally spaced initial angles) with the largest
     max |sigma| (criterion 'max_abs') or the largest range max - min ('range').
 
     maxima: (theta0, max |sigma|) of the candidates from :func:`material_point_maxima`, when
-    already computed (criterion 'max_abs' then needs only the winner's history)."""
+    already computed (criterion 'max_abs' then needs only the winner's history); extremes:
+    (theta0, max, min) of the candidates (:func:`material_point_extremes`), for either criterion;
+    field: the RotatingField of these arguments, when already prepared."""
     if criterion not in ("max_abs", "range"):
         raise StressInputError(f"criterion = {criterion!r} must be 'max_abs' or 'range'")
     if int(n_candidates) < 4:
         raise StressInputError(f"n_candidates = {n_candidates!r} must be >= 4")
-    t = np.asarray(time_s, dtype=float)
+    if field is None:
+        field = RotatingField(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
     if maxima is not None and criterion == "max_abs":
-        cand, peaks = maxima
-        best_th = float(cand[int(np.argmax(peaks))])
-        hist = material_point_history(section_stress_pa, angles_rad, t, omega_rad_per_s, best_th)
-        return _result(best_th, hist, criterion)
-    D, m, n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
+        cand, val = maxima
+    else:
+        if extremes is None:
+            extremes = material_point_extremes(None, None, None, None, n_candidates, chunk, field=field)
+        cand, hi, lo = extremes
+        val = np.maximum(hi, -lo) if criterion == "max_abs" else hi - lo
+    best_th = float(cand[int(np.argmax(val))])
+    return _result(best_th, field.histories([best_th])[:, 0], criterion)
+
+
+def material_point_extremes(section_stress_pa, angles_rad, time_s, omega_rad_per_s, n_candidates: int = 720,
+                            chunk: int = 90, field=None):
+    """(theta0 (k,), max sigma (k,), min sigma (k,)) over time of each of n_candidates equally
+    spaced material points (rad, Pa, Pa), one pass (field: a prepared RotatingField)."""
+    if int(n_candidates) < 4:
+        raise StressInputError(f"n_candidates = {n_candidates!r} must be >= 4")
+    if field is None:
+        field = RotatingField(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
     cand = np.arange(int(n_candidates)) * (2 * math.pi / int(n_candidates))
-    best_val, best_th = -np.inf, 0.0
-    for i in range(0, cand.size, chunk):
-        h = _histories(D, m, n, cand[i:i + chunk])
-        val = np.max(np.abs(h), axis=0) if criterion == "max_abs" else np.ptp(h, axis=0)
-        j = int(np.argmax(val))
-        if val[j] > best_val:
-            best_val, best_th = float(val[j]), float(cand[i + j])
-    hist = material_point_history(section_stress_pa, angles_rad, t, omega_rad_per_s, best_th)
-    return _result(best_th, hist, criterion)
+    hi, lo = field.extremes(cand, chunk)
+    return cand, hi, lo
 
 
 def material_point_maxima(section_stress_pa, angles_rad, time_s, omega_rad_per_s, n_candidates: int = 720,
-                          chunk: int = 90):
+                          chunk: int = 90, field=None):
     """(theta0 (k,), max |sigma| (k,)) of every one of n_candidates equally spaced material
     points (rad, Pa): the spread of the peak stress around the circumference."""
-    if int(n_candidates) < 4:
-        raise StressInputError(f"n_candidates = {n_candidates!r} must be >= 4")
-    D, m, n = _rotating_coefficients(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
-    cand = np.arange(int(n_candidates)) * (2 * math.pi / int(n_candidates))
-    peaks = np.concatenate([np.max(np.abs(_histories(D, m, n, cand[i:i + chunk])), axis=0)
-                            for i in range(0, cand.size, chunk)])
-    return cand, peaks
+    cand, hi, lo = material_point_extremes(section_stress_pa, angles_rad, time_s, omega_rad_per_s, n_candidates,
+                                           chunk, field=field)
+    return cand, np.maximum(hi, -lo)
 
 
 def worst_point_of_cosine_field(amplitude_pa, time_s, omega_rad_per_s, n_candidates: int = 720,
                                 chunk: int = 90):
     """Worst material point (max |sigma|) of the field A(t) cos(theta) (Pa): a material point
-    theta_0 sees A(t) cos(theta_0 + Omega t), evaluated directly (no Fourier step). Returns
+    theta_0 sees A(t) cos(theta_0 + Omega t) = A cos(Omega t) cos(theta_0) - A sin(Omega t)
+    sin(theta_0), evaluated directly (no Fourier step) as one (n_t, 2) x (2, k) product. Returns
     (MaterialPointResult, (theta0, max |sigma|) of the candidates)."""
     A = np.asarray(amplitude_pa, dtype=float)
     phase = float(omega_rad_per_s) * np.asarray(time_s, dtype=float)
     cand = np.arange(int(n_candidates)) * (2 * math.pi / int(n_candidates))
-    peaks = np.concatenate([np.max(np.abs(A[:, None] * np.cos(cand[None, i:i + chunk] + phase[:, None])), axis=0)
-                            for i in range(0, cand.size, chunk)])
+    P = np.column_stack([A * np.cos(phase), -A * np.sin(phase)])
+    peaks = []
+    for i in range(0, cand.size, chunk):
+        h = P @ np.vstack([np.cos(cand[i:i + chunk]), np.sin(cand[i:i + chunk])])
+        peaks.append(np.maximum(h.max(axis=0), -h.min(axis=0)))
+    peaks = np.concatenate(peaks)
     best = float(cand[int(np.argmax(peaks))])
     return _result(best, A * np.cos(best + phase), "max_abs"), (cand, peaks)
 
 
-def chosen_material_point(section_stress_pa, angles_rad, time_s, omega_rad_per_s, theta0_rad) -> MaterialPointResult:
-    """History of a user-chosen material point (initial angle theta0_rad)."""
-    hist = material_point_history(section_stress_pa, angles_rad, time_s, omega_rad_per_s, float(theta0_rad))
-    return _result(float(theta0_rad), hist, "chosen")
+def chosen_material_point(section_stress_pa, angles_rad, time_s, omega_rad_per_s, theta0_rad,
+                          field=None) -> MaterialPointResult:
+    """History of a user-chosen material point (initial angle theta0_rad; field: a prepared
+    RotatingField of the same arguments)."""
+    if field is None:
+        field = RotatingField(section_stress_pa, angles_rad, time_s, omega_rad_per_s)
+    return _result(float(theta0_rad), field.histories([float(theta0_rad)])[:, 0], "chosen")
 
 
 def static_reference_stress(static_field_pa, angles_rad, n_eval: int = 3600) -> float:
