@@ -2,16 +2,17 @@
 
     python benchmarks/explicit_costs.py [--steps 600] [--repeat 3]
 
-Builds the force-coupled reference system once and integrates ``--steps`` steps of 4e-5 s from
+Builds the force-coupled reference system once and integrates ``--steps`` steps of 5.3e-5 s from
 its static state per variant (best of ``--repeat``, variants interleaved so that the shared
 machine's load hits them alike):
 
-* ``full``: the default path (rows at every distinct stage time, compiled force law, r and c
-  tabulated on the half-step grid, the state read as numpy from Exudyn's current configuration);
+* ``full``: the default path (rows once per step, interpolated for the inner stages; compiled
+  force law, r and c tabulated on the half-step grid, the state read as numpy from Exudyn's
+  current configuration);
 * ``geometry-per-stage``: r(x) and c(x) evaluated by the scalar Python path at each new stage time;
 * ``q-from-list``: the state converted from the user function's list argument q;
-* ``rows-per-step``: the rail row evaluated once per step (at the step's end) and interpolated
-  linearly in time for the inner stages (the lever "rail row once per step, not per stage");
+* ``rows-per-stage``: the rail row evaluated at every distinct stage time (the former default;
+  the lever "rail row once per step, not per stage" is ``full`` against this);
 * ``uf-zero``: the contact user function returns zeros without any work (the cost of Exudyn
   calling Python with the 726 coordinates, q and q_t as lists, and taking the result back);
 * ``linear``: no contact object at all (Exudyn's own RK44 on the linear objects);
@@ -66,8 +67,7 @@ def build(case, sim, variant):
             rows, r, c = system.stage_state(t)
             return contact_forces(np.asarray(q, float), system.n_wheel, system.wheel_rows, rows, wt, r, c, CH, out, F)
         system.mbs.SetObjectParameter(system.contact_object, "forceUserFunction", from_list)
-    if variant == "rows-per-step":
-        system.rows_per_step = True
+    system.rows_per_step = variant != "rows-per-stage"
     return system
 
 
@@ -88,7 +88,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--time-step-s", type=float, default=4e-5)
+    ap.add_argument("--time-step-s", type=float, default=5.3e-5)
     args = ap.parse_args(argv)
     from app.config.case import load_case
     from app.coupled.simulation import Simulation
@@ -97,7 +97,7 @@ def main(argv=None):
     case = load_case(Path(__file__).resolve().parent.parent / "cases" / "harmonic_60mm.toml",
                      ["run.run_in_m=1", "run.length_m=2", "solver.scheme=rk44", "outputs.plots=false"])
     sim = Simulation(case)
-    variants = ["full", "rows-per-step", "geometry-per-stage", "q-from-list", "uf-zero", "linear",
+    variants = ["full", "rows-per-stage", "geometry-per-stage", "q-from-list", "uf-zero", "linear",
                 "linear-dense-wheel"]
     systems = {v: build(case, sim, v) for v in variants}
     best = {v: np.inf for v in variants}

@@ -13,7 +13,9 @@ are among the variants, else the finest generalized-alpha run.
 
 Variant names: ``ga`` (h = 2.5e-5 s), ``ga/2``, ``ga/4``, ``rk44`` (2.5e-5 s), ``rk44@4e-5``,
 ... (scheme@time step); a suffix ``+rows-per-step`` evaluates the rail rows once per step and
-interpolates them linearly in time for the inner stages. ``--set`` applies case overrides to
+interpolates them linearly in time for the inner stages (``solver.rail_rows_once_per_step``, the
+default since 2026-12-15), ``+rows-per-stage`` evaluates them at every stage time (the former
+default). ``--set`` applies case overrides to
 every variant (e.g. ``--set track.f_max_hz=8000``).
 """
 from __future__ import annotations
@@ -31,7 +33,7 @@ DEFAULT = "ga,ga/2,ga/4,rk44@2.5e-5,rk44@3.5e-5,rk44@4e-5,rk44@4e-5+rows-per-ste
 
 
 def parse_variant(name: str):
-    name = name.removesuffix("+rows-per-step")
+    name = name.removesuffix("+rows-per-step").removesuffix("+rows-per-stage")
     if name.startswith("ga"):  # generalized-alpha at H / divisor
         div = float(name.split("/")[1]) if "/" in name else 1.0
         return "generalized_alpha", H / div
@@ -44,20 +46,14 @@ def run_variant(name, run_in_m, length_m, tracks, extra=(), case_file="harmonic_
     from app.coupled.simulation import Simulation
     from app.post.results import summarise
 
-    rows_per_step = name.endswith("+rows-per-step")
+    rows = {"+rows-per-step": ["solver.rail_rows_once_per_step=true"],
+            "+rows-per-stage": ["solver.rail_rows_once_per_step=false"]}
+    rows = next((v for k, v in rows.items() if name.endswith(k)), [])
     scheme, h = parse_variant(name)
     case = load_case(Path(__file__).resolve().parent.parent / "cases" / case_file,
                      [f"run.run_in_m={run_in_m}", f"run.length_m={length_m}", "outputs.plots=false",
-                      f"solver.scheme={scheme}", f"solver.time_step_s={h}"] + list(extra))
+                      f"solver.scheme={scheme}", f"solver.time_step_s={h}"] + list(extra) + rows)
     sim = Simulation(case, track_models=tracks)
-    if rows_per_step:  # the lever "rail row once per step" (app.coupled.system_explicit)
-        build = sim.build
-
-        def build_rows_per_step():
-            system = build()
-            system.rows_per_step = True
-            return system
-        sim.build = build_rows_per_step
     result = sim.run()
     s = summarise(result)
     # the same maxima as the plain sample maximum (before app.post.peaks), to show what the

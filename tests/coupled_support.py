@@ -17,10 +17,11 @@ def wheelset_model():
 
 
 @functools.lru_cache(maxsize=None)
-def track_model():
+def track_model(params=None):
+    """The track model of ``params`` (default: TrackParameters()), built once per parameters."""
     from app.track.model import TrackParameters, build_track
 
-    return build_track(TrackParameters())
+    return build_track(TrackParameters() if params is None else params)
 
 
 def simulation(overrides=(), rigid=False, base=None):
@@ -30,7 +31,8 @@ def simulation(overrides=(), rigid=False, base=None):
     from app.coupled.simulation import Simulation
 
     case = case_from_dict(dict(base or {}), list(overrides) + (["wheelset.model=rigid"] if rigid else []))
-    return Simulation(case, wheelset_model=wheelset_model(), track_models=[track_model()])
+    # the case's own track parameters (e.g. an override of track.f_max_hz), each built once
+    return Simulation(case, wheelset_model=wheelset_model(), track_models=[track_model(case.track)])
 
 
 def fourier_amplitude(t, x, f_hz):

@@ -132,30 +132,57 @@ def _factors(extra):
     return np.array([s["k_q"], s["k_sigma"], s["q_max_n"]])
 
 
+#: the converged reference is "today's" model (before issue 14's defaults): the track to 10 kHz,
+#: generalized-alpha converged in h; the default run (RK44 5.3e-5 s, track to 8 kHz, rail rows
+#: once per step) must stay within the issue's 0.5 % of it
+CONVERGED_MODEL = ["track.f_max_hz=10000"]
+
+
+def _converged(extra):
+    """Richardson extrapolation of generalized-alpha at h/2 and h/4 (second order) on the 10 kHz
+    track: X = X(h/4) + (X(h/4) - X(h/2)) / 3."""
+    ga = ["solver.scheme=generalized_alpha"] + CONVERGED_MODEL + list(extra)
+    ga2 = _factors(ga + ["solver.time_step_s=1.25e-5"])
+    ga4 = _factors(ga + ["solver.time_step_s=6.25e-6"])
+    return ga4 + (ga4 - ga2) / 3.0
+
+
 @pytest.mark.slow
 def test_rk44_matches_converged_generalized_alpha_within_half_a_percent():
-    """k_Q, k_sigma and Q_max of RK44 at its default step (4e-5 s) against generalized-alpha
-    converged in h: the Richardson extrapolation of h/2 and h/4 (second order). 0.5 % is the
-    accuracy target of issue 14; measured: 0.1-0.3 % (benchmarks/README.md, "schemes"), the rest
-    is margin for another machine's round-off. Generalized-alpha at h = 2.5e-5 s (today's
-    default) is checked against the same reference, so that the comparison is fair."""
-    ga2 = _factors(["solver.scheme=generalized_alpha", "solver.time_step_s=1.25e-5"])
-    ga4 = _factors(["solver.scheme=generalized_alpha", "solver.time_step_s=6.25e-6"])
-    ref = ga4 + (ga4 - ga2) / 3.0
+    """k_Q, k_sigma and Q_max of the default run (RK44 at 5.3e-5 s on the 8 kHz track) and of the
+    former default (RK44 4e-5 s, 10 kHz, rows at every stage) against generalized-alpha converged
+    in h on the 10 kHz track. 0.5 % is the accuracy target of issue 14; measured on this 3 m run
+    -0.05 % / -0.09 % (benchmarks/README.md, "schemes"), the rest is margin for another
+    machine's round-off. Generalized-alpha at its default 2.5e-5 s is checked against the same
+    reference, so that the comparison is fair."""
+    ref = _converged([])
     rk = _factors(["solver.scheme=rk44"])
-    ga = _factors(["solver.scheme=generalized_alpha"])
+    old = _factors(["solver.scheme=rk44", "solver.time_step_s=4e-5", "solver.rail_rows_once_per_step=false"]
+                   + CONVERGED_MODEL)
+    ga = _factors(["solver.scheme=generalized_alpha"] + CONVERGED_MODEL)
     assert np.all(np.abs(rk / ref - 1.0) < 5e-3), (rk, ref)
+    assert np.all(np.abs(old / ref - 1.0) < 5e-3), (old, ref)
     assert np.all(np.abs(ga / ref - 1.0) < 5e-3), (ga, ref)
+
+
+@pytest.mark.slow
+def test_default_run_matches_converged_generalized_alpha_on_the_wheel_flat():
+    """The same comparison on the 50 km/h wheel flat (cases/wheelflat_50mm.toml: impacts and
+    loss of contact, the track's higher modes excited), shortened to 1 m run-in + 2 m around the
+    first impacts: measured -0.1 % on k_Q and Q_max (benchmarks/README.md); 0.5 % is the target."""
+    flat = ["excitation.type='wheel_flat'", "excitation.flat_length_m=0.05", "speed_kmh=50",
+            "run.run_in_m=1.0", "run.length_m=2.0"]
+    ref = _converged(flat)
+    rk = _factors(["solver.scheme=rk44"] + flat)
+    assert np.all(np.abs(rk / ref - 1.0) < 5e-3), (rk, ref)
 
 
 def test_rk44_matches_converged_generalized_alpha_on_a_very_short_run():
     """The same comparison on 0.25 m run-in + 0.5 m (fast; a few 1389 Hz periods, so the peak
-    sampling at RK44's 4e-5 s weighs most here): measured -0.20 % on k_Q and Q_max, -0.002 % on
-    k_sigma (generalized-alpha at its 2.5e-5 s: -0.85 %); 0.5 % is the issue's target."""
+    sampling weighs most here): the default run against generalized-alpha converged in h on the
+    10 kHz track; measured MEASURED_SHORT; 0.5 % is the issue's target."""
     short = ["run.run_in_m=0.25", "run.length_m=0.5"]
-    ga2 = _factors(["solver.scheme=generalized_alpha", "solver.time_step_s=1.25e-5"] + short)
-    ga4 = _factors(["solver.scheme=generalized_alpha", "solver.time_step_s=6.25e-6"] + short)
-    ref = ga4 + (ga4 - ga2) / 3.0
+    ref = _converged(short)
     rk = _factors(["solver.scheme=rk44"] + short)
     assert np.all(np.abs(rk / ref - 1.0) < 5e-3), (rk, ref)
 
@@ -178,13 +205,15 @@ def test_default_step_follows_the_scheme():
 
 def test_unstable_explicit_step_is_refused_before_the_run(explicit_static):
     """omega_max h beyond RK4's bound: an InputError naming solver.time_step_s and the allowed
-    range (the track's highest mode is 10 kHz: omega_max ~ 6.3e4 rad/s)."""
+    range (the default track's highest mode is 8 kHz: omega_max ~ 5.0e4 rad/s, so the default
+    5.3e-5 s passes and 5.6e-5 s does not)."""
+    from app.config.parameters import DEFAULT_TIME_STEP_S
     from app.coupled.solver import check_explicit_step
     from app.errors import InputError
 
     sim, system, _ = explicit_static
     om = system.max_angular_frequency()
-    assert 2 * np.pi * 9.9e3 < om < 2 * np.pi * 10.5e3
-    with pytest.raises(InputError, match=r"solver.time_step_s = 5e-05: .*rk44.*allowed \(0, "):
-        check_explicit_step(system, "rk44", 5e-5)
-    check_explicit_step(system, "rk44", 4e-5)
+    assert 2 * np.pi * 7.9e3 < om < 2 * np.pi * 8.5e3
+    with pytest.raises(InputError, match=r"solver.time_step_s = 5.6e-05: .*rk44.*allowed \(0, "):
+        check_explicit_step(system, "rk44", 5.6e-5)
+    check_explicit_step(system, "rk44", DEFAULT_TIME_STEP_S["rk44"])

@@ -219,9 +219,11 @@ class RunSettings:
 SCHEMES = ("generalized_alpha", "rk44")
 
 #: default time step of each scheme (s): generalized-alpha 2.5e-5 (k_Q changes by 0.65 % when
-#: halved); RK44 4e-5, inside its stability bound omega_max h < 2.75 (omega_max h = 2.51 with the
-#: track's 10 kHz modes) and within 0.2 % of the converged k_Q (benchmarks/README.md, "schemes")
-DEFAULT_TIME_STEP_S = {"generalized_alpha": 2.5e-5, "rk44": 4e-5}
+#: halved); RK44 5.3e-5, inside its stability bound omega_max h < 2.75 with the default track
+#: (f_max 8 kHz: omega_max h = 2.66; with track.f_max_hz = 10000 the bound is 4.38e-5 s and the
+#: former default 4e-5 s must be set), within 0.1 % of the converged k_Q, k_sigma and Q_max with
+#: the sub-sample peak estimate (app.post.peaks; benchmarks/README.md, "schemes")
+DEFAULT_TIME_STEP_S = {"generalized_alpha": 2.5e-5, "rk44": 5.3e-5}
 
 
 @dataclass(frozen=True)
@@ -232,7 +234,10 @@ class IntegratorSettings:
     sparse LU, on the constraint assembly) or "rk44" (Exudyn's explicit 4th-order Runge-Kutta
     on the force-coupled assembly; the step must satisfy omega_max h < 2.75, checked before the
     run). time_step_s in [1e-7, 1e-4] s, default DEFAULT_TIME_STEP_S[scheme] (the track keeps
-    modes to 10 kHz; a coarser step resolves neither them nor the corrugation frequencies).
+    modes to 8 kHz; a coarser step resolves neither them nor the corrugation frequencies).
+    rail_rows_once_per_step (RK44): the moving rail rows are evaluated at the step's grid
+    points t_n only and interpolated linearly in time for the inner stages (default; 0.002 % of
+    k_Q, one row evaluation a step instead of two), false: at every stage time.
     The remaining keys concern generalized-alpha only: spectral_radius rho_inf in [0, 1].
     Newton stops at residual < max(relative x initial residual, absolute). The residual has a
     round-off floor of ~0.1-1 (force units) after two iterations; 1e-6 / 1.0 change k_Q and
@@ -251,9 +256,11 @@ class IntegratorSettings:
     output_every_n_steps: int = 1
     track_group_size: int = 64
     max_steps: int = 2_000_000
+    rail_rows_once_per_step: bool = True
 
     def __post_init__(self):
         check_choice(self.scheme, "solver.scheme", SCHEMES)
+        check_bool(self.rail_rows_once_per_step, "solver.rail_rows_once_per_step")
         if self.time_step_s is None:  # the scheme's own default (frozen: set once, here)
             object.__setattr__(self, "time_step_s", DEFAULT_TIME_STEP_S[self.scheme])
         check_number(self.time_step_s, "solver.time_step_s", low=1e-7, high=1e-4)

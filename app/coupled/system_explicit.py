@@ -89,7 +89,8 @@ class ExplicitCoupledSystem:
     stage_cache: _StageCache = field(default_factory=lambda: _StageCache(1.0))
     counters: dict = field(default_factory=lambda: {"row_evaluations": 0, "force_calls": 0})
     #: lever "rail row once per step": rows evaluated at the step grid t_n only and
-    #: interpolated linearly in time for the inner stages (off: exact rows at every stage time)
+    #: interpolated linearly in time for the inner stages (off: exact rows at every stage time);
+    #: set from solver.rail_rows_once_per_step (default on) by build_explicit_system
     rows_per_step: bool = False
     _time_step_s: float = 1.0
     _geometry_grid: tuple | None = None
@@ -345,6 +346,7 @@ def build_explicit_system(
         speed_m_per_s=speed_m_per_s, x0_m=x0_m, omega_rad_per_s=omega, contacts=contacts, operators=ops,
         reduction=P, wheel_rows=np.ascontiguousarray(X @ P), row_functions=row_functions, n_coordinates=N)
     system.set_time_grid(integrator.time_step_s)
+    system.rows_per_step = bool(integrator.rail_rows_once_per_step)
     system._build_constraint_system = lambda: build_coupled_system(
         wheelset, tracks, hertz_constant_n_per_m15, irregularities, speed_m_per_s, axle_load_n, wheel_radius_m,
         suspension, integrator, symmetric, x0_m, gravity_m_per_s2, residual_flexibility,

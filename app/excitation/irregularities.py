@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from app.excitation import iso3095
 from fe_import.errors import InputError
@@ -327,6 +326,8 @@ class RandomRoughness(_Base):
         """Periodic cubic spline through the grid: (coefficients (4, n), spacing, period)."""
         if self._spline is None:
             x, r = self.grid()
+            from scipy.interpolate import CubicSpline  # here: scipy.interpolate costs ~0.2 s to import
+
             sp = CubicSpline(np.append(x, self.period_m), np.append(r, r[0]), bc_type="periodic")
             object.__setattr__(self, "_spline", (np.ascontiguousarray(sp.c), float(x[1] - x[0]), float(self.period_m)))
         return self._spline

@@ -51,7 +51,6 @@ import numpy as np
 from app import __version__
 from app.errors import InputError
 from app.post import dynamic_factors as dfm
-from app.post import plots
 from app.post import stresses as stm
 
 FORMAT = "axlestress-run"
@@ -423,13 +422,19 @@ class RunResult:
 
     # --- plots (pure functions of the result, app.post.plots) -------------------------------
     def plot_force(self, path, **kw):
+        from app.post import plots  # matplotlib only when plotting
+
         return plots.plot_force_vs_distance(self, path, **kw)
 
     def plot_stress(self, path, **kw):
         kw.setdefault("theta0_rad", self.material_point_angle_rad)
+        from app.post import plots  # matplotlib only when plotting
+
         return plots.plot_stress_vs_angle(self, path, **kw)
 
     def plot_spectra(self, path, **kw):
+        from app.post import plots  # matplotlib only when plotting
+
         return plots.plot_spectra(self, path, **kw)
 
     def write_outputs(self, out_dir, summary_extra: dict | None = None, plots_on: bool = True) -> dict:

@@ -130,9 +130,14 @@ def support_preset_name(params) -> str:
     return "custom"
 
 
-# Converged default of the highest rail mode frequency kept (benchmarks/track.md, convergence
-# study of the static point deflection and of the receptance up to 5 kHz).
-DEFAULT_F_MAX_HZ = 10000.0
+# Default of the highest rail mode frequency kept: 8 kHz (434 vertical rail modes + 70 sleepers).
+# Converged for the coupled run's results: k_Q, k_sigma and Q_max of the reference case and of
+# the 50 km/h wheel flat change by < 0.1 % from 8 to 10 and 12 kHz (benchmarks/README.md, "track
+# f_max"), and the truncated modes enter quasi-statically (residual flexibility, static responses
+# exact at any f_max); the point receptance is within 3 % of the FE track up to 3 kHz (the
+# stress band of interest) and 12 % up to 5 kHz (benchmarks/track.md: 10 kHz for 5 % to 5 kHz).
+# It is chosen for RK44's stability: omega_max h < 2.75 allows h = 5.47e-5 s instead of 4.38e-5 s.
+DEFAULT_F_MAX_HZ = 8000.0
 
 
 class TrackParameterError(InputError):
