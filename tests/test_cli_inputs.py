@@ -11,6 +11,7 @@ import pytest
 
 from app.cli.main import main
 from app.config.case import case_from_dict, load_case
+from app.errors import InputError
 
 CASES = Path(__file__).resolve().parent.parent / "cases"
 
@@ -56,9 +57,15 @@ def test_run_refuses_bad_excitations_in_one_line(capsys, tmp_path, case_file, se
 
 def test_excitation_too_fast_for_the_step_is_refused(capsys, tmp_path):
     """A 60 mm corrugation at 500 km/h is 2.3 kHz: 17 steps per period at 2.5e-5 s, accepted; at
-    a step of 1e-4 s it gets 4.3 steps per period, fewer than the 10 the scheme needs."""
+    the default RK44 step (5.3e-5 s) 8.2 and at 1e-4 s 4.3 steps per period, fewer than the 10 the
+    scheme needs (the default step takes this corrugation up to 407 km/h)."""
     case_from_dict({}, ["speed_kmh=500", "excitation.type='harmonic'", "excitation.wavelength_m=0.06",
+                        "excitation.depth_pp_m=1e-5", "solver.time_step_s=2.5e-5"])
+    case_from_dict({}, ["speed_kmh=400", "excitation.type='harmonic'", "excitation.wavelength_m=0.06",
                         "excitation.depth_pp_m=1e-5"])
+    with pytest.raises(InputError, match="steps per period"):
+        case_from_dict({}, ["speed_kmh=500", "excitation.type='harmonic'", "excitation.wavelength_m=0.06",
+                            "excitation.depth_pp_m=1e-5"])
     _refused(capsys, ["run", str(CASES / "default.toml"), "--out", str(tmp_path / "o"), "--set", "speed_kmh=500",
                       "--set", "solver.time_step_s=1e-4"], "speed_kmh = 500", "steps per period", ">= 10")
 

@@ -125,10 +125,10 @@ def test_force_assembly_is_in_equilibrium_at_the_adopted_static_state(explicit_s
     assert exu is not None
 
 
-def _factors(extra):
+def _factors(extra, base=REFERENCE):
     from app.post.results import summarise
 
-    s = summarise(simulation(REFERENCE + list(extra)).run())
+    s = summarise(simulation(list(base) + list(extra)).run())
     return np.array([s["k_q"], s["k_sigma"], s["q_max_n"]])
 
 
@@ -138,12 +138,12 @@ def _factors(extra):
 CONVERGED_MODEL = ["track.f_max_hz=10000"]
 
 
-def _converged(extra):
+def _converged(extra, base=REFERENCE):
     """Richardson extrapolation of generalized-alpha at h/2 and h/4 (second order) on the 10 kHz
     track: X = X(h/4) + (X(h/4) - X(h/2)) / 3."""
     ga = ["solver.scheme=generalized_alpha"] + CONVERGED_MODEL + list(extra)
-    ga2 = _factors(ga + ["solver.time_step_s=1.25e-5"])
-    ga4 = _factors(ga + ["solver.time_step_s=6.25e-6"])
+    ga2 = _factors(ga + ["solver.time_step_s=1.25e-5"], base)
+    ga4 = _factors(ga + ["solver.time_step_s=6.25e-6"], base)
     return ga4 + (ga4 - ga2) / 3.0
 
 
@@ -151,10 +151,11 @@ def _converged(extra):
 def test_rk44_matches_converged_generalized_alpha_within_half_a_percent():
     """k_Q, k_sigma and Q_max of the default run (RK44 at 5.3e-5 s on the 8 kHz track) and of the
     former default (RK44 4e-5 s, 10 kHz, rows at every stage) against generalized-alpha converged
-    in h on the 10 kHz track. 0.5 % is the accuracy target of issue 14; measured on this 3 m run
-    -0.05 % / -0.09 % (benchmarks/README.md, "schemes"), the rest is margin for another
-    machine's round-off. Generalized-alpha at its default 2.5e-5 s is checked against the same
-    reference, so that the comparison is fair."""
+    in h on the 10 kHz track. 0.5 % is the accuracy target of issue 14; measured on this 3 m run:
+    default -0.12 % (k_Q, Q_max) / -0.0003 % (k_sigma), former default -0.03 % / -0.003 %,
+    generalized-alpha 2.5e-5 s +0.13 % / +0.10 % (benchmarks/README.md, "schemes"); the rest is
+    margin for another machine's round-off. Generalized-alpha at its default 2.5e-5 s is checked
+    against the same reference, so that the comparison is fair."""
     ref = _converged([])
     rk = _factors(["solver.scheme=rk44"])
     old = _factors(["solver.scheme=rk44", "solver.time_step_s=4e-5", "solver.rail_rows_once_per_step=false"]
@@ -168,19 +169,21 @@ def test_rk44_matches_converged_generalized_alpha_within_half_a_percent():
 @pytest.mark.slow
 def test_default_run_matches_converged_generalized_alpha_on_the_wheel_flat():
     """The same comparison on the 50 km/h wheel flat (cases/wheelflat_50mm.toml: impacts and
-    loss of contact, the track's higher modes excited), shortened to 1 m run-in + 2 m around the
-    first impacts: measured -0.1 % on k_Q and Q_max (benchmarks/README.md); 0.5 % is the target."""
-    flat = ["excitation.type='wheel_flat'", "excitation.flat_length_m=0.05", "speed_kmh=50",
-            "run.run_in_m=1.0", "run.length_m=2.0"]
-    ref = _converged(flat)
-    rk = _factors(["solver.scheme=rk44"] + flat)
+    loss of contact, the track's higher modes excited), shortened to 1 m run-in + 3 m (more than
+    one revolution, 2.89 m, so an impact is analysed): measured -0.075 % on k_Q and Q_max,
+    -0.054 % on k_sigma; 0.5 % is the target."""
+    flat = ["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=50",
+            "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false"]
+    ref = _converged([], flat)
+    rk = _factors(["solver.scheme=rk44"], flat)
     assert np.all(np.abs(rk / ref - 1.0) < 5e-3), (rk, ref)
 
 
 def test_rk44_matches_converged_generalized_alpha_on_a_very_short_run():
     """The same comparison on 0.25 m run-in + 0.5 m (fast; a few 1389 Hz periods, so the peak
     sampling weighs most here): the default run against generalized-alpha converged in h on the
-    10 kHz track; measured MEASURED_SHORT; 0.5 % is the issue's target."""
+    10 kHz track; measured -0.19 % on k_Q and Q_max, -0.006 % on k_sigma; 0.5 % is the issue's
+    target."""
     short = ["run.run_in_m=0.25", "run.length_m=0.5"]
     ref = _converged(short)
     rk = _factors(["solver.scheme=rk44"] + short)

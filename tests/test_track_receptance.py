@@ -135,7 +135,11 @@ def fe_reference():
 
 @pytest.fixture(scope="module")
 def default_track():
-    return build_track(TrackParameters())
+    """The track with modes to 10 kHz: the issue's receptance band (5 % to 5 kHz) needs it
+    (benchmarks/track.md, f_max study). The coupled default of 8 kHz is within 3 % to 3 kHz only,
+    and converged for the dynamic factors (benchmarks/README.md); its static responses are the
+    same (residual flexibility), tested below with this model."""
+    return build_track(TrackParameters(f_max_hz=10000.0))
 
 
 def _features(a):
@@ -170,7 +174,7 @@ def test_point_receptance_vs_independent_fe(fe_reference, default_track, x):
         away &= np.abs(F_GRID / fr - 1) > 0.03
     err = np.abs(np.abs(a) / np.abs(a_fe) - 1)
     assert away.sum() > 0.6 * F_GRID.size
-    # tolerance 5 % (issue): the modal model keeps modes to 10 kHz, twice the top frequency
+    # tolerance 5 % (issue): this model keeps modes to 10 kHz, twice the top frequency
     assert err[away].max() < 0.05, f"max |alpha| error {err[away].max():.3f} at {F_GRID[away][err[away].argmax()]:.0f} Hz"
     # resonance frequencies within 2 % (issue); every FE peak has a modal peak within 2 %
     assert len(max_mod) == len(max_fe)

@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 from fe_import.errors import InputError
 from fe_import.geometry import NOMINAL_WHEEL_RADIUS_M
@@ -78,16 +79,7 @@ def semi_axis_ratio(curvature_ratio: float) -> float:
     lo = 1e-6
     if _curvature_ratio(lo) < r:
         raise ContactParameterError(f"curvature ratio = {r} too large (semi-axis ratio below 1e-6)")
-    # bisection on the monotone ratio (decreasing in g): 50-odd halvings to |hi - lo| <= 1e-15 +
-    # 1e-14 g, the tolerance brentq was given (scipy.optimize, ~0.1 s to import, is not needed)
-    a, b = lo, 1.0 - 1e-9
-    while b - a > 1e-15 + 1e-14 * a:
-        g = 0.5 * (a + b)
-        if _curvature_ratio(g) > r:
-            a = g
-        else:
-            b = g
-    return float(0.5 * (a + b))
+    return float(brentq(lambda g: _curvature_ratio(g) - r, lo, 1.0 - 1e-9, xtol=1e-15, rtol=1e-14))
 
 
 @dataclass(frozen=True)
