@@ -9,14 +9,19 @@ generalized-alpha at h = 2.5e-5 s, the cost per step, the Newton iterations (gen
 force evaluations (RK44) per step and the run's wall time (models from cache, build, static,
 dynamic, post-processing; no Python start-up). The converged value is the Richardson extrapolation of
 generalized-alpha from h/2 and h/4 (second order: X = X(h/4) + (X(h/4) - X(h/2)) / 3) when both
-are among the variants, else the finest generalized-alpha run.
+are among the variants, else the finest generalized-alpha run (else the finest run). Also printed:
+k_Q and k_sigma from the plain sample maxima, beside the sub-sample estimates the summary uses
+(app.post.peaks), to show what the estimate buys at each step.
 
 Variant names: ``ga`` (h = 2.5e-5 s), ``ga/2``, ``ga/4``, ``rk44`` (2.5e-5 s), ``rk44@4e-5``,
 ... (scheme@time step); a suffix ``+rows-per-step`` evaluates the rail rows once per step and
 interpolates them linearly in time for the inner stages (``solver.rail_rows_once_per_step``, the
 default since 2026-12-15), ``+rows-per-stage`` evaluates them at every stage time (the former
 default). ``--set`` applies case overrides to
-every variant (e.g. ``--set track.f_max_hz=8000``).
+every variant (e.g. ``--set track.f_max_hz=10000``, the track before issue 14's second round; the
+default track is 8 kHz, on which RK44 is stable up to 5.48e-5 s, at 10 kHz up to 4.38e-5 s). To
+hold variants on one track against the converged value of another, pass that value with
+``--reference k_Q,k_sigma,Q_max`` (benchmarks/README.md lists them for three cases).
 """
 from __future__ import annotations
 
@@ -29,7 +34,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 H = 2.5e-5
-DEFAULT = "ga,ga/2,ga/4,rk44@2.5e-5,rk44@3.5e-5,rk44@4e-5,rk44@4e-5+rows-per-step"
+DEFAULT = "ga,ga/2,ga/4,rk44@2.5e-5,rk44@4e-5,rk44@5.3e-5,rk44@5.3e-5+rows-per-stage"
 
 
 def parse_variant(name: str):

@@ -535,6 +535,9 @@ def summarise(result: RunResult, theta0_rad: float | None = None) -> dict:
     excitation_frequency_hz, q_excitation_amplitude_n (wheel giving k_q), wall_time_s, n_steps,
     wheelset_model; plus en13103_factor, k_q_exceeds_en13103, k_sigma_exceeds_en13103,
     worst_point_theta0_rad and per_wheel {name: {...}}. Stress keys are None without stresses.
+    The maxima (k_q, q_max_n, k_sigma, sigma_max_mpa, sigma_pp_mpa) are sub-sample estimates
+    (app.post.peaks: a cubic through the samples around each peak); q_min_n, q_pp_n and the spread
+    over the material points are sample values.
     """
     m = result.analysis_mask()
     if np.count_nonzero(m) < 2:

@@ -136,7 +136,7 @@ def support_preset_name(params) -> str:
 # f_max"), and the truncated modes enter quasi-statically (residual flexibility, static responses
 # exact at any f_max); the point receptance is within 3 % of the FE track up to 3 kHz (the
 # stress band of interest) and 12 % up to 5 kHz (benchmarks/track.md: 10 kHz for 5 % to 5 kHz).
-# It is chosen for RK44's stability: omega_max h < 2.75 allows h = 5.47e-5 s instead of 4.38e-5 s.
+# It is chosen for RK44's stability: omega_max h < 2.75 allows h = 5.48e-5 s instead of 4.38e-5 s.
 DEFAULT_F_MAX_HZ = 8000.0
 
 
