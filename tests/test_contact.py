@@ -220,3 +220,21 @@ def test_fastsim_flexibilities_reproduce_linear_theory_by_quadrature():
     assert Fx == pytest.approx(G * c * c * k.c11 * xi, rel=1e-6)
     assert Fy == pytest.approx(G * c * c * k.c22 * eta, rel=1e-6)
     assert Fs == pytest.approx(G * c ** 3 * k.c23 * phi, rel=1e-6)
+
+
+def test_series_force_over_arrays_equals_the_scalar_law_exactly():
+    """force_history's array form runs the same Newton iteration with the same operations and
+    the same per-element stop as hertz_series_force, so the results are equal bit for bit
+    (loss of contact d <= 0, no series flexibility, and the Newton cases all present)."""
+    import numpy as np
+
+    from app.contact.series import hertz_series_force, hertz_series_force_array
+
+    rng = np.random.default_rng(5)
+    CH = 8.7e10
+    d = rng.uniform(-2e-5, 1e-4, (2000, 2))
+    d[:5] = 0.0
+    c = rng.choice([0.0, 1e-10, 8e-10, 2e-9], (2000, 2))
+    got = hertz_series_force_array(CH, d, c)
+    ref = np.array([[hertz_series_force(CH, d[i, k], c[i, k]) for k in range(2)] for i in range(d.shape[0])])
+    assert np.array_equal(got, ref)

@@ -45,6 +45,36 @@ def hertz_series_force(hertz_constant: float, approach_m: float, series_flexibil
     return hertz_constant * u * u * u
 
 
+def hertz_series_force_array(hertz_constant: float, approach_m, series_flexibility_m_per_n) -> np.ndarray:
+    """:func:`hertz_series_force` over arrays (same shape, or c broadcast to it): the same Newton
+    iteration with the same operations in the same order and the same stop per element, so each
+    entry equals the scalar law's result exactly; a history of n samples costs a few dozen array
+    passes instead of n Python calls."""
+    d = np.asarray(approach_m, dtype=float)
+    a = np.broadcast_to(np.asarray(series_flexibility_m_per_n, dtype=float), d.shape) * hertz_constant
+    F = np.zeros(d.shape)
+    pos = d > 0.0
+    u = np.sqrt(np.where(pos, d, 0.0))
+    lin = pos & (a <= 0.0)
+    F[lin] = hertz_constant * d[lin] * u[lin]
+    act = pos & (a > 0.0)
+    idx = np.flatnonzero(act)
+    ui, ai, di = u.ravel()[idx], a.ravel()[idx], d.ravel()[idx]
+    uf = u.ravel()
+    for _ in range(60):
+        if idx.size == 0:
+            break
+        f = (ai * ui + 1.0) * ui * ui - di
+        step = f / ((3.0 * ai * ui + 2.0) * ui)
+        ui = ui - step
+        uf[idx] = ui
+        go = ~(step <= 1e-15 * ui)
+        idx, ui, ai, di = idx[go], ui[go], ai[go], di[go]
+    u = uf.reshape(d.shape)
+    F[act] = hertz_constant * u[act] * u[act] * u[act]
+    return F
+
+
 @dataclass
 class SeriesHertzContacts:
     """The two contacts' force law at contact position x = x0 + V t (m).
@@ -113,6 +143,6 @@ class SeriesHertzContacts:
         wheel-minus-rail displacements e (n, 2) and irregularities r (n, 2) (m)."""
         x = np.atleast_1d(np.asarray(x_m, float))
         c = self.series_flexibility(x)
-        CH = self.hertz_constant_n_per_m1_5
-        return np.array([[hertz_series_force(CH, r[i, k] - e[i, k], c[i, k]) for k in range(2)]
-                         for i in range(x.size)])
+        # the scalar law over the whole history at once (identical per sample)
+        d = np.asarray(r, float) - np.asarray(e, float)
+        return hertz_series_force_array(self.hertz_constant_n_per_m1_5, d.reshape(x.size, 2), c)
