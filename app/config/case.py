@@ -48,7 +48,8 @@ everything is SI.
 
     [solver]                          # app.config.parameters.IntegratorSettings
     scheme = "rk44"                   # or "generalized_alpha" (the implicit scheme before issue 14)
-    time_step_s = ...                 # default per scheme: 4e-5 (rk44), 2.5e-5 (generalized_alpha)
+    time_step_s = ...                 # default per scheme: 5.3e-5 (rk44), 2.5e-5 (generalized_alpha)
+    rail_rows_once_per_step = true    # rk44: rail rows at t_n, interpolated for the inner stages
 
     [outputs]                         # app.config.parameters.OutputSettings
     plots = true
