@@ -181,6 +181,34 @@ class WheelsetModalModel:
         """Lambda = diag((2 pi f_i)^2) (1/s^2)."""
         return (2.0 * np.pi * np.asarray(self.frequencies_hz)) ** 2
 
+    def circumferential_derivative_rows(self, name: str) -> np.ndarray:
+        """(3, n) Cartesian d/dtheta of the displacement rows at the named point (m/rad per unit q),
+        theta the spatial angle about +y: the Eulerian convective velocity of the material there
+        is Omega * this @ q (material velocity v = Omega e_y x x + du/dt + Omega du/dtheta).
+
+        Exact for the harmonic modes, from the harmonic class and partner: in cylindrical
+        components a class-c mode of harmonic n varies as (cos, cos, sin)(n theta) and its
+        partner (the s class, same meridian amplitudes) as (sin, sin, -cos)(n theta)
+        (fe_import.modes.harmonic_to_cylindrical), so d/dtheta of the components is -n x partner
+        (c) or +n x partner (s), 0 for n = 0; the Cartesian derivative adds the turning of the
+        local axes, e_y x u. Needs ``harmonic_class`` and ``partner`` (a model with static-
+        correction shapes mixed into the basis has no such structure: ValueError)."""
+        hc, pa = self.harmonic_class, self.partner
+        if hc is None or pa is None or self.static_correction:
+            raise ValueError("circumferential derivative needs the harmonic class and partner of every mode")
+        U = np.asarray(self.point_modes[name], float)
+        nd = np.asarray(self.nodal_diameters, int)
+        D = np.zeros_like(U)
+        for i in range(U.shape[1]):
+            if nd[i] == 0:
+                continue
+            p = int(pa[i])
+            if p < 0:
+                raise ValueError(f"mode {i} (harmonic {nd[i]}) has no partner in the model: keep pairs whole")
+            D[:, i] = (-nd[i] if int(hc[i]) == 0 else nd[i]) * U[:, p]
+        ey_cross = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])  # e_y x u
+        return D + ey_cross @ U
+
     # ------------------------------------------------------------------ operators at spin Omega
     # The one implementation of the Eulerian operators: the eigen-analysis
     # (fe_import.analysis.eulerian_eigen), the Exudyn body (fe_import.exudyn_body) and the

@@ -17,20 +17,26 @@ def wheelset_model():
 
 
 @functools.lru_cache(maxsize=None)
-def track_model():
+def track_model(tangential: bool = False):
+    """The default track; with ``tangential`` the rail's lateral and torsion directions that
+    tangential contact switches on (app.contact.tangential.track_parameters_for)."""
+    from app.contact.tangential import TangentialContact, track_parameters_for
     from app.track.model import TrackParameters, build_track
 
-    return build_track(TrackParameters())
+    return build_track(track_parameters_for(TrackParameters(), TangentialContact(
+        tangential="fastsim" if tangential else "none")))
 
 
 def simulation(overrides=(), rigid=False, base=None):
     """A Simulation of the default case (or ``base`` dict) with ``--set`` style overrides,
-    reusing the shared models."""
+    reusing the shared models (the track with the directions the case's contact needs)."""
     from app.config.case import case_from_dict
     from app.coupled.simulation import Simulation
 
     case = case_from_dict(dict(base or {}), list(overrides) + (["wheelset.model=rigid"] if rigid else []))
-    return Simulation(case, wheelset_model=wheelset_model(), track_models=[track_model()])
+    track = track_model(case.tangential.enabled)
+    tracks = [track] if case.symmetric else [track, track]
+    return Simulation(case, wheelset_model=wheelset_model(), track_models=tracks)
 
 
 def fourier_amplitude(t, x, f_hz):

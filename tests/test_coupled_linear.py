@@ -86,7 +86,8 @@ def frequency_domain_amplitudes(model, track, speed, f_hz, hertz_constant, q_sta
 
 @pytest.mark.parametrize("rigid", [True, False], ids=["rigid", "flexible"])
 def test_harmonic_force_amplitude_matches_frequency_domain_model(rigid):
-    sim = simulation([f"speed_kmh={SPEED_KMH}", "excitation.type='harmonic'", f"excitation.wavelength_m={WAVELENGTH_M}",
+    # the frequency-domain reference is the vertical (normal-contact) model
+    sim = simulation(["contact.tangential='none'", f"speed_kmh={SPEED_KMH}", "excitation.type='harmonic'", f"excitation.wavelength_m={WAVELENGTH_M}",
                       f"excitation.depth_pp_m={DEPTH_PP_M}", "run.run_in_m=3.0", "run.length_m=5.0",
                       "outputs.plots=false"], rigid=rigid)
     res = sim.run()

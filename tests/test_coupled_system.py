@@ -76,8 +76,10 @@ def test_rigid_switch_uses_the_six_rigid_modes_and_smooth_track_gives_only_sleep
 
 
 def test_wheel_flat_loses_contact_with_exactly_zero_force_and_finite_impact():
+    # the normal contact's loss of contact (the tangential wheel flat: tests/test_tangential_coupling.py)
     sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
-                      "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false"], rigid=True)
+                      "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false", "contact.tangential='none'"],
+                     rigid=True)
     res = sim.run()
     F = res.contact_force_n[:, 0]
     assert np.all(np.isfinite(F))
@@ -158,7 +160,9 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
               "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8"]
     one = simulation(common, rigid=False).run()
     sim2 = simulation(common + ["track.rails='two'"], rigid=False)
-    sim2.track_models = [track_model(), track_model()]
+    # with tangential contact too: each rail's lateral and torsion coordinates are positive
+    # towards its field side, so two mirrored rails are the doubled one exactly
+    sim2.track_models = [track_model(sim2.case.tangential.enabled)] * 2
     two = sim2.run()
     scale = np.ptp(one.contact_force_n[:, 0])
     assert np.max(np.abs(two.contact_force_n - one.contact_force_n)) < 1e-5 * scale
@@ -168,8 +172,9 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
 def test_a_flat_on_one_wheel_of_two_rails_loads_that_wheel_only_at_the_impact():
     sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
                       "excitation.wheels=['left']", "track.rails='two'", "run.run_in_m=1.0", "run.length_m=3.0",
-                      "outputs.plots=false"], rigid=False)
-    sim.track_models = [track_model(), track_model()]
+                      "outputs.plots=false", "solver.time_step_s=2e-5"], rigid=False)
+    # 2e-5 s: at 50 km/h the creep damping (G a b C_ii / V) needs a finer explicit step than 4e-5 s
+    sim.track_models = [track_model(sim.case.tangential.enabled)] * 2
     res = sim.run()
     F = res.contact_force_n
     assert np.count_nonzero(F[:, 0] == 0.0) > 0
@@ -189,7 +194,8 @@ def test_summary_says_exactly_what_produced_it(tmp_path):
                  "excitation.depth_pp_m=1e-5", "run.run_in_m=0.3", "run.length_m=0.4", "outputs.plots=false"]
     sim = simulation(overrides, rigid=True)
     summary = run_case(sim.case, tmp_path / "out", progress=False, wheelset_model=wheelset_model(),
-                       track_models=[track_model()], case_file="cases/x.toml", overrides=overrides)
+                       track_models=[track_model(sim.case.tangential.enabled)], case_file="cases/x.toml",
+                       overrides=overrides)
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s == json.loads(json.dumps(summary))
     for key in ("code_version", "created_utc", "case_file", "overrides", "case", "resolved", "run_key", "case_key"):

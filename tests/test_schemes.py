@@ -15,8 +15,11 @@ import pytest
 
 from coupled_support import simulation, track_model
 
+# normal contact only: generalized-alpha (the constraint assembly) has no tangential contact, and
+# these tests compare the two assemblies of the same (normal-contact) model
 REFERENCE = ["excitation.type='harmonic'", "excitation.wavelength_m=0.06", "excitation.iso3095_multiple=10",
-             "speed_kmh=300", "run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false"]
+             "speed_kmh=300", "run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false",
+             "contact.tangential='none'"]
 
 
 def test_compiled_hertz_series_force_matches_the_python_law():

@@ -29,7 +29,11 @@ everything is SI.
                                       # "two": left and right rail modelled (asymmetric cases)
 
     [contact]                         # app.contact.hertz.HertzContact fields; the rolling radius
-                                      # defaults to wheelset.geometry.wheel_radius_m
+                                      # defaults to wheelset.geometry.wheel_radius_m; plus the
+                                      # app.contact.tangential.TangentialContact keys:
+    tangential = "fastsim"            # "fastsim" | "none" (normal contact only)
+    friction_coefficient = 0.3        # mu
+    conicity = 0.025                  # tread conicity (1:40); rail_inclination = 0.025 (1:40)
 
     [excitation]
     type = "harmonic"                 # none | harmonic | random | wheelflat | raildip | out_of_round
@@ -85,6 +89,7 @@ from app.config.parameters import (
     unknown_keys,
 )
 from app.contact.hertz import HertzContact
+from app.contact.tangential import TangentialContact
 from app.errors import InputError
 from app.excitation.build import ExcitationSpec, EXCITATION_TYPES
 from app.track.model import TrackParameters
@@ -192,6 +197,7 @@ class Case:
     track: TrackParameters
     rails: str
     contact: HertzContact
+    tangential: TangentialContact
     excitation: ExcitationSpec
     run: RunSettings
     solver: IntegratorSettings
@@ -252,10 +258,10 @@ def _vehicle(data: dict) -> VehicleParameters:
                                                 suspension=susp), "vehicle")
 
 
-def _contact(data: dict, geometry: WheelsetGeometry) -> HertzContact:
-    """[contact]; the rolling radius is the wheelset geometry's wheel radius unless given, and
-    when given it must equal it (one wheel, one radius)."""
-    c = dict(_table(data, "contact"))
+def _contact(data: dict, geometry: WheelsetGeometry) -> tuple[HertzContact, TangentialContact]:
+    """[contact] -> (Hertz contact, tangential contact); the rolling radius is the wheelset
+    geometry's wheel radius unless given, and when given it must equal it (one wheel, one radius)."""
+    c, tangential = _sub_model(lambda: TangentialContact.split_table(dict(_table(data, "contact"))), "contact")
     R_geo = float(geometry.wheel_radius_m)
     if "wheel_rolling_radius_m" in c:
         R = check_number(c["wheel_rolling_radius_m"], "contact.wheel_rolling_radius_m", low=0.0, low_open=True)
@@ -263,7 +269,7 @@ def _contact(data: dict, geometry: WheelsetGeometry) -> HertzContact:
             raise CaseError(f"contact.wheel_rolling_radius_m = {R}: must equal wheelset.geometry.wheel_radius_m = "
                             f"{R_geo} (set the wheel radius once, in [wheelset.geometry])")
     c["wheel_rolling_radius_m"] = R_geo
-    return _sub_model(lambda: HertzContact.from_dict(c), "contact")
+    return _sub_model(lambda: HertzContact.from_dict(c), "contact"), tangential
 
 
 def _speed(data: dict) -> float:
@@ -290,6 +296,11 @@ def _cross_checks(case: Case) -> None:
     weight = 0.0  # the wheelset weight is checked against the axle load once the model is built
     if case.vehicle.axle_load_n <= weight:
         raise CaseError(f"vehicle.axle_load_n = {case.vehicle.axle_load_n}: must be positive")
+    if case.tangential.enabled and case.solver.scheme != "rk44":
+        raise CaseError(
+            f"contact.tangential = {case.tangential.tangential!r}: the tangential (FASTSIM) contact is coupled in "
+            f"the explicit assembly only; solver.scheme = {case.solver.scheme!r} allows contact.tangential = 'none' "
+            f"(or use solver.scheme = 'rk44')")
     if case.symmetric and not case.excitation.symmetric:
         raise CaseError(
             f"track.rails = 'one' models symmetric motion only, but excitation.wheels = "
@@ -310,7 +321,7 @@ def validate(data: dict) -> Case:
     track_table = dict(_table(data, "track"))
     rails = check_choice(track_table.pop("rails", "one"), "track.rails", ("one", "two"))
     track = _sub_model(lambda: TrackParameters.from_dict(track_table), "track")
-    contact = _contact(data, geometry)
+    contact, tangential = _contact(data, geometry)
     run = _sub_model(lambda: dataclass_from_table(RunSettings, _table(data, "run"), "run"), "run")
     solver = _sub_model(lambda: dataclass_from_table(IntegratorSettings, _table(data, "solver"), "solver"), "solver")
     outputs = _sub_model(lambda: OutputSettings(**_outputs_table(data)), "outputs")
@@ -323,9 +334,10 @@ def validate(data: dict) -> Case:
     if not isinstance(description, str):
         raise CaseError(f"description = {description!r}: must be a string")
     canonical = _canonical(name, description, speed, wheelset, geometry, vehicle, track, rails, contact,
-                           excitation, run, solver, outputs)
+                           excitation, run, solver, outputs, tangential)
     case = Case(name=name, description=description, speed_kmh=speed, wheelset=wheelset, geometry=geometry,
-                vehicle=vehicle, track=track, rails=rails, contact=contact, excitation=excitation, run=run,
+                vehicle=vehicle, track=track, rails=rails, contact=contact, tangential=tangential,
+                excitation=excitation, run=run,
                 solver=solver, outputs=outputs, canonical_json=canonical)
     _cross_checks(case)
     return case
@@ -338,7 +350,7 @@ def _outputs_table(data: dict) -> dict:
 
 
 def _canonical(name, description, speed, wheelset, geometry, vehicle, track, rails, contact, excitation,
-               run, solver, outputs) -> str:
+               run, solver, outputs, tangential) -> str:
     """Canonical JSON of the normalised case: every default filled in, so that two files that
     mean the same run have the same key."""
     from dataclasses import asdict
@@ -354,7 +366,8 @@ def _canonical(name, description, speed, wheelset, geometry, vehicle, track, rai
            # the rolling radius is wheelset.geometry.wheel_radius_m (not echoed twice)
            "contact": clean({k: getattr(contact, k) for k in ("rail_head_transverse_radius_m",
                                                               "wheel_transverse_radius_m", "rail_longitudinal_radius_m",
-                                                              "youngs_modulus_pa", "poisson_ratio")}),
+                                                              "youngs_modulus_pa", "poisson_ratio")}
+                            | tangential.to_dict()),
            "excitation": excitation.table, "run": clean(asdict(run)), "solver": clean(asdict(solver)),
            "outputs": clean(asdict(outputs))}
     doc["wheelset"] = {k: v for k, v in doc["wheelset"].items() if v is not None}

@@ -20,6 +20,7 @@ import math
 import numba
 import numpy as np
 
+from app.contact.fastsim import _march as _fastsim_march  # the compiled FASTSIM march (one source)
 from app.contact.series import hertz_series_force
 
 
@@ -160,4 +161,125 @@ def contact_approaches(q, n_wheel, wheel_rows, rail_rows, wheel_track, out):
         for i in range(n_wheel, n):
             s -= rail_rows[j, i] * q[i]
         out[k] = s
+    return out
+
+
+# ------------------------------------------------------------------ tangential (FASTSIM) contact
+
+#: columns of the per-contact state written by :func:`tangential_contact_forces`
+CONTACT_STATE_COLUMNS = ("normal_force_n", "longitudinal_force_n", "lateral_force_n", "spin_moment_n_m",
+                         "longitudinal_creepage", "lateral_creepage", "spin_creepage_per_m",
+                         "normal_approach_m")
+
+
+@numba.njit(cache=True)
+def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotation_rows, rail_rows, wheel_track,
+                              side, geometry, r, c, hertz_constant, patch, grid, out, state):
+    """Generalised contact forces with the normal force along the contact normal and FASTSIM's
+    tangential forces (app.contact.tangential, app.coupled.system_explicit).
+
+    q, qd: all coordinates and velocities [q_w (n_wheel), track ...]. wheel_rows (2, 3, n_wheel):
+    the wheel's (x, y, z) displacement rows at contact k (m per unit coordinate);
+    convective_rows (2, 3, n_wheel): Omega d/dtheta of them (the Eulerian convective velocity
+    Omega du/dtheta, m/s per unit coordinate); rotation_rows (3, n_wheel): the rigid rotation
+    angles (rad per unit coordinate). rail_rows (3 n_tracks, len(q)): vertical rows of the
+    tracks, then lateral, then torsion (scattered, zero elsewhere). side (2,): s_k = sign(y_k).
+    geometry: (V, Omega, gamma, cos delta, sin delta, r_y, r_z): speed (m/s), spin (rad/s),
+    conicity, contact angle, the contact's arm from the rail's shear centre (m, left-rail axes).
+    r, c (2,): irregularity (m) and series flexibility (m/N); patch: (a1, b1, l1, l2, l3, mu):
+    semi-axes per N^(1/3) (m N^-1/3), FASTSIM flexibilities per unit a (1/Pa), friction;
+    grid (2,): FASTSIM (nx, ny). ``state`` (2, 8) receives, per contact, N, Fx, Fy, Mz (forces
+    on the wheel in the contact frame, N and N m), xi, eta, phi (1/m) and the normal approach.
+
+    Per contact k (s = side[k], n = (0, -s sd, cd), t_x = (1, 0, 0), t_y = (0, cd, s sd)):
+        rail displacement  d_r = (0, s (v - r_z theta), w + r_y theta)   (v, theta, w rail rows . q)
+        approach           e_n = n . (X_k q_w - d_r),   N = hertz_series(C_H, r_k cd - e_n, c_k)
+        slip velocity      dv = X_k qd_w + Y_k q_w - d_r(qd)   (Y_k = Omega dX_k/dtheta)
+        creepages          xi  = (dv_x - Omega s gamma (X_k q_w - d_r)_y) / V,  eta = dv . t_y / V,
+                           phi = (-s sd (Omega + w_y) + cd w_z) / V,   w = rotation_rows . qd_w
+        force on the wheel f = N n + Fx t_x + Fy t_y, moment Mz n (FASTSIM, Kalker's signs)
+        generalised        wheel: X_k^T f + R^T (Mz n); rail: w-row f_r,z, v-row s f_r,y,
+                           theta-row (r_y f_r,z - s r_z f_r,y), f_r = -f.
+    """
+    n = q.size
+    nt = rail_rows.shape[0] // 3
+    V, Om, gam, cd, sd, ry, rz = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4], geometry[5], geometry[6]
+    a1, b1, l1, l2, l3, mu = patch[0], patch[1], patch[2], patch[3], patch[4], patch[5]
+    rd = np.zeros(3 * nt)
+    rv = np.zeros(3 * nt)
+    for j in range(3 * nt):
+        s0 = 0.0
+        s1 = 0.0
+        for i in range(n_wheel, n):
+            s0 += rail_rows[j, i] * q[i]
+            s1 += rail_rows[j, i] * qd[i]
+        rd[j] = s0
+        rv[j] = s1
+    w = np.zeros(3)
+    for m in range(3):
+        s0 = 0.0
+        for i in range(n_wheel):
+            s0 += rotation_rows[m, i] * qd[i]
+        w[m] = s0
+    for i in range(n):
+        out[i] = 0.0
+    for k in range(2):
+        s = side[k]
+        j = wheel_track[k]
+        # rail displacement and velocity at the contact point (track axes)
+        dry = s * (rd[nt + j] - rz * rd[2 * nt + j])
+        drz = rd[j] + ry * rd[2 * nt + j]
+        vry = s * (rv[nt + j] - rz * rv[2 * nt + j])
+        vrz = rv[j] + ry * rv[2 * nt + j]
+        dw = np.zeros(3)
+        vw = np.zeros(3)
+        for m in range(3):
+            s0 = 0.0
+            s1 = 0.0
+            for i in range(n_wheel):
+                s0 += wheel_rows[k, m, i] * q[i]
+                s1 += wheel_rows[k, m, i] * qd[i] + convective_rows[k, m, i] * q[i]
+            dw[m] = s0
+            vw[m] = s1
+        e_n = -s * sd * (dw[1] - dry) + cd * (dw[2] - drz)
+        N = hertz_series_force_kernel(hertz_constant, r[k] * cd - e_n, c[k])
+        xi = (vw[0] - Om * s * gam * (dw[1] - dry)) / V
+        eta = (cd * (vw[1] - vry) + s * sd * (vw[2] - vrz)) / V
+        phi = (-s * sd * (Om + w[1]) + cd * w[2]) / V
+        fx = 0.0
+        fy = 0.0
+        mz = 0.0
+        if N > 0.0:
+            c3 = N ** (1.0 / 3.0)
+            a = a1 * c3
+            b = b1 * c3
+            L1 = l1 * a
+            L2 = l2 * a
+            L3 = l3 * a
+            p_centre = 2.0 * N / (math.pi * a * b)
+            fx, fy, mz, _ = _fastsim_march(a, b, grid[0], grid[1], xi / L1, -phi / L3, eta / L2, phi / L3,
+                                           mu * p_centre, False, 1.0)
+        state[k, 0] = N
+        state[k, 1] = fx
+        state[k, 2] = fy
+        state[k, 3] = mz
+        state[k, 4] = xi
+        state[k, 5] = eta
+        state[k, 6] = phi
+        state[k, 7] = e_n
+        # force and moment on the wheel (track axes)
+        f0 = fx
+        f1 = -s * sd * N + cd * fy
+        f2 = cd * N + s * sd * fy
+        m1 = -s * sd * mz
+        m2 = cd * mz
+        for i in range(n_wheel):
+            out[i] += (wheel_rows[k, 0, i] * f0 + wheel_rows[k, 1, i] * f1 + wheel_rows[k, 2, i] * f2
+                       + rotation_rows[1, i] * m1 + rotation_rows[2, i] * m2)
+        # the opposite force on the rail: vertical, lateral and torsion rows
+        gz = -f2
+        gy = -s * f1
+        gt = -ry * f2 + s * rz * f1
+        for i in range(n_wheel, n):
+            out[i] += rail_rows[j, i] * gz + rail_rows[nt + j, i] * gy + rail_rows[2 * nt + j, i] * gt
     return out

@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 
 from app.config.case import Case
+from app.contact.tangential import track_parameters_for
 from app.coupled.resolve import ResolvedCase, resolve
 from app.coupled.solver import ExplicitIntegrator, GeneralizedAlpha, solve_static, static_wheel_coordinates
 from app.coupled.system import build_coupled_system
@@ -29,6 +30,7 @@ from app.coupled.track_form import CyclicTrackForm
 from app.excitation.build import bending_frequencies_hz
 from app.post.results import RunResult, code_version
 from app.post import quasi_static as qsm
+from app.post import stresses as stm
 from app.post.stresses import centrifugal_correction_pa
 from app.track.analysis import pinned_pinned_frequency_hz
 from app.track.model import build_track, support_preset_name
@@ -127,7 +129,7 @@ class Simulation:
         t0 = time.perf_counter()
         tracks = self.track_models
         if tracks is None:
-            p = self.case.track
+            p = track_parameters_for(self.case.track, self.case.tangential)
             tracks = [build_track(p)] if self.case.symmetric else [build_track(p), build_track(p)]
         forms = [t if isinstance(t, CyclicTrackForm) else CyclicTrackForm(t) for t in tracks]
         self.timings["track_s"] = time.perf_counter() - t0
@@ -158,7 +160,8 @@ class Simulation:
             wheel_radius_m=c.contact.wheel_rolling_radius_m, suspension=c.vehicle.suspension, integrator=c.solver,
             symmetric=c.symmetric, x0_m=float(c.run.x0_m), gravity_m_per_s2=float(c.vehicle.gravity_m_per_s2),
             wheel_residual_flexibility_m_per_n=self.wheel_residual_flexibility_m_per_n,
-            geometric_stiffness=c.wheelset.geometric_stiffness)
+            geometric_stiffness=c.wheelset.geometric_stiffness,
+            **({"tangential": c.tangential, "hertz": c.contact} if c.tangential.enabled else {}))
         self.timings["build_s"] = time.perf_counter() - t0
         return system
 
@@ -191,7 +194,9 @@ class Simulation:
         e = hist.contact_coordinates[:, :2]
         irr = self.excitation.irregularity
         r = np.column_stack([irr.r(x, "left"), irr.r(x, "right")])
-        F = system.contacts.force_history(x, e, r)
+        tang = self._tangential_histories(system, hist, t, qw)
+        # with tangential contact the normal force (along the contact normal) is the kernel's
+        F = system.contacts.force_history(x, e, r) if tang is None else tang["normal_force_n"]
         Xw = np.vstack([np.asarray(model.point_modes[f"contact_{s}"])[2] for s in ("left", "right")])
         w_wheel = qw @ Xw.T
         w_rail = w_wheel - e  # e = wheel - rail displacement under the contact
@@ -231,6 +236,11 @@ class Simulation:
             "centrifugal_correction_mpa": None if section is None else float(np.mean(centrifugal)) / 1e6,
             "stress_model": None if section is None else (
                 "quasi-static beam statics (rigid wheelset)" if c.wheelset_model == "rigid" else "modal (Eulerian)"),
+            "tangential_model": c.tangential.tangential,
+            "tangential": c.tangential.to_dict() | {
+                "rail_f_max_hz": {d: self.tracks[0].params.f_max_for(d) for d in self.tracks[0].params.directions},
+                "static_contact_state": None if getattr(system, "static_contact_state", None) is None else
+                system.static_contact_state.tolist()},
             "resolved": self.resolved.to_dict(),
             "run_key": self.resolved.key(),
         }
@@ -245,7 +255,37 @@ class Simulation:
             section_name=section.name if section is not None else "",
             modal_coordinates=qw if c.outputs.save_modal_coordinates else None,
             material_point_angle_rad=c.outputs.material_point_angle_rad,
-            quasi_static_stress_amplitude_pa=qs_amp, quasi_static_static_amplitude_pa=qs_static)
+            quasi_static_stress_amplitude_pa=qs_amp, quasi_static_static_amplitude_pa=qs_static,
+            **({} if tang is None else {k: v for k, v in tang.items() if k != "normal_force_n"}))
+
+    def _tangential_histories(self, system, hist, t, qw) -> dict | None:
+        """With tangential contact: the recorded kernel state as histories (normal force N, the
+        creep forces on the wheel in the contact frame Fx (longitudinal), Fy (lateral), the
+        spin moment, the creepages) and the torsional shear stress at the section, tau = T r / J
+        with the section torque from the free body of the outboard part
+        (app.post.stresses.section_torque_n_m); None without."""
+        st = hist.contact_state
+        if st is None:
+            return None
+        model, c = self.wheelset, self.case
+        out = {"normal_force_n": st[:, :, 0], "longitudinal_force_n": st[:, :, 1], "lateral_force_n": st[:, :, 2],
+               "spin_moment_n_m": st[:, :, 3], "longitudinal_creepage": st[:, :, 4], "lateral_creepage": st[:, :, 5],
+               "spin_creepage_per_m": st[:, :, 6]}
+        if model.sections:
+            sec = model.sections[0]
+            k = 1 if sec.y_m >= 0 else 0  # the wheel on the section's side (contact_right at +y)
+            name = ("contact_left", "contact_right")[k]
+            if np.sign(float(model.points_m[name][1])) != (1.0 if sec.y_m >= 0 else -1.0):
+                raise AssertionError("the outboard wheel of the section is not on its side")
+            R = c.contact.wheel_rolling_radius_m
+            axis = np.asarray(model.nodal_diameters) == 0  # rigid spin and torsion: u_x = -R phi at the tread
+            phi = -(qw[:, axis] @ np.asarray(model.point_modes[name], float)[0, axis]) / R
+            part = qsm.outboard_part(c.geometry, sec.y_m)
+            torque = stm.section_torque_n_m(st[:, k, 1], phi, t, R, 2.0 * part.k_kg_m2)
+            inner = min((b.r0 for b in c.geometry.blocks() if b.y0 <= sec.y_m <= b.y1
+                         and abs(b.r1 - sec.radius_m) < 1e-9), default=0.0)
+            out["torsional_shear_stress_pa"] = stm.torsional_shear_stress_pa(torque, sec.radius_m, inner)
+        return out
 
     def _quasi_static_amplitude(self, system, section, t, qw, qw_static, F, q_static):
         """Quasi-static stress amplitude A(t) (Pa) and its static value from the run's contact and

@@ -114,7 +114,9 @@ def solve_static(system, tolerance: float = 1e-10):
         source = equivalent()
         forces = solve_static(source, tolerance)
         system.adopt_static_state(source)
-        return forces
+        settled = getattr(system, "static_contact_state", None)
+        # with tangential contact the adopted state is settled with the normal along n: its normal forces
+        return forces if settled is None else np.array(settled[:, 0])
     mbs = system.mbs
     system.update_rows(0.0)
     s = static_settings(tolerance)
@@ -149,7 +151,9 @@ class DynamicHistory:
     """Recorded coordinates of a dynamic run (SI): time (s), wheel modal coordinates q_w
     (n_t, n), contact coordinates: (n_t, 2 + n_shares) = [e_left, e_right, S ...] for the
     constraint assembly (wheel-minus-rail displacement at each contact, then the groups' rail
-    shares), (n_t, 2) = [e_left, e_right] for the force assembly."""
+    shares), (n_t, 2) = [e_left, e_right] for the force assembly. With tangential contact,
+    contact_state (n_t, 2, 8): per contact the kernel's N, Fx, Fy, Mz, xi, eta, phi and normal
+    approach (app.coupled.contact_kernels.CONTACT_STATE_COLUMNS) at the recorded states."""
 
     time_s: np.ndarray
     wheel_coordinates: np.ndarray
@@ -157,6 +161,7 @@ class DynamicHistory:
     n_steps: int
     wall_time_s: float
     solver_statistics: dict
+    contact_state: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -311,6 +316,8 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
     z_rec = np.zeros((n_rec, system.n_wheel))
     e_rec = np.zeros((n_rec, 2))
     t_rec = np.zeros(n_rec)
+    tangential = getattr(system, "tangential", None) is not None
+    s_rec = np.zeros((n_rec, 2, 8)) if tangential else None
     system.set_time_grid(h, n_steps)
     report_every = max(n_steps // 200, 1)
     nw = system.n_wheel
@@ -322,6 +329,8 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
         t_rec[i] = t
         z_rec[i] = q[:nw]
         e_rec[i] = system.contact_approach(q, t)
+        if tangential:
+            s_rec[i] = system.contact_state(q, mbs.systemData.GetODE2Coordinates_t(), t)
         state["i"] = i + 1
         return bool(np.isfinite(e_rec[i]).all() and np.isfinite(z_rec[i]).all())
 
@@ -364,4 +373,5 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
     stats = {"integrator": scheme, "force_evaluations": int(system.counters["force_calls"] - calls0),
              "rail_row_evaluations": int(system.counters["row_evaluations"])}
     return DynamicHistory(time_s=t_rec[:n], wheel_coordinates=z_rec[:n] @ system.reduction.T,
-                          contact_coordinates=e_rec[:n], n_steps=n_steps, wall_time_s=wall, solver_statistics=stats)
+                          contact_coordinates=e_rec[:n], n_steps=n_steps, wall_time_s=wall, solver_statistics=stats,
+                          contact_state=None if s_rec is None else s_rec[:n])

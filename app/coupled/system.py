@@ -184,6 +184,24 @@ def rigid_field_coefficients(point_modes: dict, points: dict, n_rigid: int, fiel
     return a
 
 
+def rigid_rotation_rows(wheelset) -> np.ndarray:
+    """(3, n) rigid rotation angles (rad about x, y, z, per unit modal coordinate) of the
+    wheelset: with A (6, n_rigid) the coefficients of the six unit rigid fields (translations
+    along x, y, z, rotations about x, y, z through the origin; ``rigid_field_coefficients``), a
+    rigid motion theta (6,) has q = A^T theta, so theta = A^-T q_rigid. Zero on the flexible
+    modes (their local rotations are not in the tangential contact's spin creepage)."""
+    pm, nr = wheelset.point_modes, wheelset.n_rigid
+    if nr != 6:
+        raise ValueError(f"the rigid rotation rows need the 6 rigid modes, the model has {nr}")
+    fields = [lambda u: np.array([1.0, 0.0, 0.0]), lambda u: np.array([0.0, 1.0, 0.0]),
+              lambda u: np.array([0.0, 0.0, 1.0]), lambda u: np.array([0.0, -u[2], u[1]]),
+              lambda u: np.array([u[2], 0.0, -u[0]]), lambda u: np.array([-u[1], u[0], 0.0])]
+    A = np.vstack([rigid_field_coefficients(pm, wheelset.points_m, nr, f) for f in fields])
+    out = np.zeros((3, wheelset.n_modes))
+    out[:, :nr] = np.linalg.inv(A.T)[3:]
+    return out
+
+
 def wheelset_operators(wheelset, omega_rad_per_s: float, suspension: SuspensionParameters, axle_load_n: float,
                        gravity_m_per_s2: float, with_geometric: bool = True) -> WheelsetOperators:
     """K_w = K(Omega) + K_susp, D_w = D(Omega) + D_susp (the model's own Eulerian operators,

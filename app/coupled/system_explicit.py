@@ -18,6 +18,15 @@ Exudyn's explicit solvers do not take:
   with the rail rows w_j and (r_k, c_k) evaluated once per distinct stage time (compiled,
   ``app.coupled.contact_kernels``) and the force law compiled.
 
+With tangential contact (``tangential`` given and enabled, app.contact.tangential) the spin
+perturbation is free (P = I: a trailer axle, no torque; the longitudinal creep forces hold it),
+the rail rows of the lateral and torsion directions join the vertical ones (one row per
+direction and track, the residual-flexibility-corrected rows of the track model), and the force
+user function is ``app.coupled.contact_kernels.tangential_contact_forces``: the normal force
+along the contact normal, FASTSIM's creep forces from the creepages of the motion (with the
+Eulerian convective velocity Omega dPhi/dtheta at the tread) and their reactions on the rail
+about its shear centre, compiled and evaluated at every stage.
+
 The static equilibrium is solved by Exudyn's static solver on the constraint assembly of the
 same model (``static_equivalent``; its sparse Jacobian is ~10x cheaper than the dense rank-two
 contact Jacobian here) and adopted (``adopt_static_state``).
@@ -35,9 +44,10 @@ from exudyn.itemInterface import ObjectGenericODE2
 
 from app.config.parameters import IntegratorSettings, SuspensionParameters
 from app.contact.series import SeriesHertzContacts
-from app.coupled.contact_kernels import CompiledRailRow, contact_approaches, contact_forces
+from app.coupled.contact_kernels import CompiledRailRow, contact_approaches, contact_forces, \
+    tangential_contact_forces
 from app.coupled.system import WHEELS, WheelsetOperators, _add_linear_object, _add_track_groups, _new_node, \
-    build_coupled_system, series_contacts, track_forms, wheelset_operators
+    build_coupled_system, rigid_rotation_rows, series_contacts, track_forms, wheelset_operators
 
 
 def spin_free_basis(spin_coefficients: np.ndarray, n: int) -> np.ndarray:
@@ -95,6 +105,12 @@ class ExplicitCoupledSystem:
     _geometry_grid: tuple | None = None
     _omega_max: float | None = None
     _build_constraint_system: Callable | None = None
+    #: tangential contact data (None: normal contact only), see :func:`_tangential_data`
+    tangential: dict | None = None
+    #: (2, 8) contact state of the steady tangential static state (``contact_state`` columns)
+    static_contact_state: np.ndarray | None = None
+    #: steady spin perturbation rate of free rolling at the settled state (rad/s)
+    steady_spin_rate_rad_per_s: float = 0.0
 
     @property
     def n_wheel(self) -> int:
@@ -152,7 +168,7 @@ class ExplicitCoupledSystem:
         return hit
 
     def _rows_at(self, x: float) -> np.ndarray:
-        rows = np.zeros((self.n_tracks, self.n_coordinates))
+        rows = np.zeros((len(self.row_functions), self.n_coordinates))
         L = self.cyclic_length_m
         for j, fn in enumerate(self.row_functions):
             fn(x % L, rows[j])
@@ -208,8 +224,46 @@ class ExplicitCoupledSystem:
             n = K.shape[0]
             A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -D]])
             om = max(om, float(np.abs(np.linalg.eigvals(A)).max()))
+            if self.tangential is not None:
+                om = max(om, self._creep_rate())
             self._omega_max = om
         return self._omega_max
+
+    def _creep_rate(self) -> float:
+        """Largest decay rate (1/s) of the linearised creep damping, the largest eigenvalue of
+        M^-1 sum_k (c_x g_x g_x^T + c_y g_y g_y^T) with g the generalised directions of the
+        longitudinal and lateral creep force at each contact (wheel rows and rail rows at x_0)
+        and c = G a b C_ii / V the linear creep coefficients (N s/m, Kalker) at twice the static
+        wheel load: an explicit step must resolve it like a frequency (RK44's real-axis bound
+        2.78 is close to its imaginary-axis bound)."""
+        d = self.tangential
+        rows = self._rows_at(self.x0_m)
+        minv = np.zeros(self.n_coordinates)
+        minv[:self.n_wheel] = 1.0
+        scale = 2.0 if self.n_tracks == 1 else 1.0
+        for tr, groups in zip(self.tracks, self.track_groups):
+            md = np.asarray(tr.mass_sparse.diagonal(), float)
+            for node, idx in groups:
+                pos = self._positions_of(node)
+                minv[pos] = 1.0 / (scale * md[idx])
+        nt = self.n_tracks
+        ry, rz = d["geometry"][5], d["geometry"][6]
+        cd, sd = d["geometry"][3], d["geometry"][4]
+        cols = []
+        for k in range(2):
+            s, j = d["side"][k], self.wheel_track[k]
+            for t_vec, coef in ((np.array([1.0, 0.0, 0.0]), d["creep_coefficients"][0]),
+                                (np.array([0.0, cd, s * sd]), d["creep_coefficients"][1])):
+                g = np.zeros(self.n_coordinates)
+                g[:self.n_wheel] = t_vec @ d["wheel_rows"][k]
+                g -= rows[j] * t_vec[2] + rows[nt + j] * s * t_vec[1] + rows[2 * nt + j] * (
+                    ry * t_vec[2] - s * rz * t_vec[1])
+                cols.append(np.sqrt(coef) * g)
+        Gm = np.column_stack(cols)
+        return float(np.linalg.eigvalsh(Gm.T @ (minv[:, None] * Gm)).max())
+
+    def _positions_of(self, node) -> np.ndarray:
+        return self.tangential["positions"][node]
 
     # ----------------------------------------------------------------- static state
     def static_equivalent(self):
@@ -235,6 +289,124 @@ class ExplicitCoupledSystem:
         load = np.asarray(source.mbs.GetObjectParameter(source.wheel_object, "forceVector"))
         self.set_wheel_load(load)
         self.wheel_force_static = source.wheel_force_static
+        if self.tangential is not None:
+            self._settle_tangential_static(state, self.reduction.T @ load)
+
+    def _settle_tangential_static(self, state: np.ndarray, wheel_load: np.ndarray, tolerance: float = 1e-10,
+                                  max_iterations: int = 30) -> None:
+        """The steady state of the tangential contact model at rest coordinates (q' = 0, the
+        contact at x_0): the constraint assembly's static state has the normal force vertical
+        and no tangential forces; here K q = f_w + f_c(q, 0) is solved with the normal along n
+        and FASTSIM's steady forces (the spin creepage -s sin(delta) Omega / V and the
+        convective creepages of the static deformation), starting from that state. Newton with
+        J = K + sum_k k_k g_k g_k^T (the normal contacts' series tangent stiffness along their
+        generalised directions g_k; the tangential forces' weak dependence on q is iterated),
+        the spin perturbation held (a cyclic coordinate: no force depends on it). Stops at
+        |residual| < tolerance |f_w|; raises SimulationError otherwise."""
+        from app.errors import SimulationError
+
+        import scipy.sparse.linalg as spla
+
+        N = self.n_coordinates
+        nw = self.n_wheel
+        # K of the whole force assembly, sparse (wheel block dense, track groups block-diagonal);
+        # sparse products and SuperLU keep the settled state independent of BLAS threading
+        blocks_r, blocks_c, blocks_v = [], [], []
+        Kw = self.reduction.T @ self.operators.stiffness @ self.reduction
+        I, J_ = np.meshgrid(np.arange(nw), np.arange(nw), indexing="ij")
+        blocks_r.append(I.ravel()), blocks_c.append(J_.ravel()), blocks_v.append(Kw.ravel())
+        scale = 2.0 if self.n_tracks == 1 else 1.0
+        for tr, groups in zip(self.tracks, self.track_groups):
+            for node, idx in groups:
+                pos = self._positions_of(node)
+                Kg = sp.coo_matrix(scale * tr.stiffness_sparse[np.ix_(idx, idx)])
+                blocks_r.append(pos[Kg.row]), blocks_c.append(pos[Kg.col]), blocks_v.append(Kg.data)
+        K = sp.csc_matrix((np.concatenate(blocks_v), (np.concatenate(blocks_r), np.concatenate(blocks_c))),
+                          shape=(N, N))
+        spin = np.zeros(N)
+        sp_ = self.reduction.T @ np.concatenate([self.operators.spin_coefficients,
+                                                 np.zeros(self.reduction.shape[0] - len(self.operators.spin_coefficients))])
+        spin[:nw] = sp_ / np.linalg.norm(sp_)
+        # the held spin: + c s s^T (s lies in the dense wheel block)
+        hold = float(np.max(np.abs(K.diagonal())))
+        lu = spla.splu(sp.csc_matrix(K + hold * sp.csc_matrix(np.outer(spin, spin))))
+        f_ext = np.zeros(N)
+        f_ext[:nw] = wheel_load
+        rows = self._rows_at(self.x0_m)
+        d = self.tangential
+        cd, sd, ry, rz = d["geometry"][3], d["geometry"][4], d["geometry"][5], d["geometry"][6]
+        nt = self.n_tracks
+        r, c = (np.array(v, float) for v in self.contacts.geometry(self.x0_m))
+        CH = float(self.contacts.hertz_constant_n_per_m1_5)
+        zero = np.zeros(N)
+        q = np.asarray(state, float).copy()
+        out = np.zeros(N)
+        st = np.zeros((2, 8))
+        wt = np.asarray(self.wheel_track, np.int64)
+        ref = max(np.linalg.norm(f_ext), 1.0)
+        # the normal contacts' generalised directions g_k (d e_n / dq) and J0^-1 g_k (Woodbury)
+        G = np.zeros((N, 2))
+        for k in range(2):
+            s, j = d["side"][k], wt[k]
+            G[:nw, k] = -s * sd * d["wheel_rows"][k, 1] + cd * d["wheel_rows"][k, 2]
+            G[:, k] -= rows[j] * cd + rows[nt + j] * (-sd) + rows[2 * nt + j] * (ry * cd + rz * sd)
+        Z = lu.solve(G)
+        for it in range(max_iterations):
+            f_c = tangential_contact_forces(q, zero, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"],
+                                            rows, wt, d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"],
+                                            out, st).copy()
+            res = f_ext + f_c - K @ q
+            res -= spin * (spin @ res)
+            if np.linalg.norm(res) < tolerance * ref:
+                break
+            kt = np.zeros(2)
+            for k in range(2):
+                F = st[k, 0]
+                if F > 0.0:
+                    kh = 1.5 * CH ** (2.0 / 3.0) * F ** (1.0 / 3.0)
+                    kt[k] = kh / (1.0 + c[k] * kh)
+            # (J0 + G diag(kt) G^T)^-1 res by Woodbury
+            y = lu.solve(res)
+            act = kt > 0.0
+            if act.any():
+                Ga, Za = G[:, act], Z[:, act]
+                small = np.diag(1.0 / kt[act]) + Ga.T @ Za
+                y -= Za @ np.linalg.solve(small, Ga.T @ y)
+            q += y
+        else:
+            raise SimulationError(f"steady tangential contact state not found in {max_iterations} iterations "
+                                  f"(relative residual {np.linalg.norm(res) / ref:.2e})")
+        # free rolling: the steady spin perturbation rate w (rad/s) that makes the net
+        # longitudinal force zero (the static deformation changes the effective rolling radius,
+        # Omega dX/dtheta q, so the rigid spin alone leaves a steady xi); the secant on
+        # g(w) = Fx_left + Fx_right with the velocity qd = w a_spin (a_spin the unit-spin modal
+        # coefficients), to |g| < 1e-9 of the lateral force scale
+        a_spin = self.reduction.T @ np.concatenate([self.operators.spin_coefficients,
+                                                    np.zeros(self.reduction.shape[0] - len(self.operators.spin_coefficients))])
+        qd = np.zeros(N)
+
+        def net_fx(w):
+            qd[:nw] = w * a_spin
+            tangential_contact_forces(q, qd, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"], rows, wt,
+                                      d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"], out, st)
+            return st[0, 1] + st[1, 1]
+
+        w0, g0 = 0.0, net_fx(0.0)
+        scale = 1e-9 * max(abs(st[0, 2]) + abs(st[1, 2]), abs(st[0, 0]) * 1e-3, 1.0)
+        w1 = -1e-3 * self.omega_rad_per_s * np.sign(g0) if g0 != 0.0 else 0.0
+        g1 = net_fx(w1)
+        for _ in range(50):
+            if abs(g1) <= scale or g1 == g0:
+                break
+            w0, g0, w1 = w1, g1, w1 - g1 * (w1 - w0) / (g1 - g0)
+            g1 = net_fx(w1)
+        net_fx(w1)
+        sd_ = self.mbs.systemData
+        for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+            sd_.SetODE2Coordinates(q.tolist(), configuration=config)
+            sd_.SetODE2Coordinates_t(qd.tolist(), configuration=config)
+        self.static_contact_state = st.copy()
+        self.steady_spin_rate_rad_per_s = float(w1)
 
     # ----------------------------------------------------------------- state access
     def set_wheel_load(self, force_modal: np.ndarray) -> None:
@@ -253,10 +425,92 @@ class ExplicitCoupledSystem:
         rows, _, _ = self.stage_state(t)
         return contact_approaches(q, self.n_wheel, self.wheel_rows, rows, np.asarray(self.wheel_track), np.zeros(2))
 
+    def contact_state(self, q: np.ndarray, qd: np.ndarray, t: float) -> np.ndarray:
+        """(2, 8) per-contact state of the tangential kernel at coordinates q, velocities qd and
+        time t: N, Fx, Fy, Mz (contact frame, on the wheel), xi, eta, phi, normal approach
+        (app.coupled.contact_kernels.CONTACT_STATE_COLUMNS)."""
+        d = self.tangential
+        rows, r, c = self.stage_state(t)
+        st = np.zeros((2, 8))
+        tangential_contact_forces(np.asarray(q, float), np.asarray(qd, float), self.n_wheel, d["wheel_rows"],
+                                  d["convective_rows"], d["rotation_rows"], rows, np.asarray(self.wheel_track),
+                                  d["side"], d["geometry"], r, c, float(self.contacts.hertz_constant_n_per_m1_5),
+                                  d["patch"], d["grid"], np.zeros(self.n_coordinates), st)
+        return st
+
+
+def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
+    """The contact force user function with tangential contact (the compiled kernel
+    ``tangential_contact_forces``; velocities read like the coordinates, checked on the first
+    calls)."""
+    N = system.n_coordinates
+    nw = system.n_wheel
+    out = np.zeros(N)
+    st = np.zeros((2, 8))
+    d = system.tangential
+    wt = np.asarray(system.wheel_track, np.int64)
+    args = (d["wheel_rows"], d["convective_rows"], d["rotation_rows"])
+    side, geometry, patch, grid = d["side"], d["geometry"], d["patch"], d["grid"]
+    CH = float(system.contacts.hertz_constant_n_per_m1_5)
+    state = system.stage_state
+    counters = system.counters
+    current = mbs.systemData.GetODE2Coordinates
+    current_t = mbs.systemData.GetODE2Coordinates_t
+    check = {"left": 4}
+
+    def contact_force(mbs_, t, item, q, q_t):
+        rows, r, c = state(t)
+        counters["force_calls"] += 1
+        qs = current()
+        vs = current_t()
+        if check["left"]:
+            check["left"] -= 1
+            if not (np.array_equal(qs, np.asarray(q, float)) and np.array_equal(vs, np.asarray(q_t, float))):
+                raise AssertionError("current ODE2 coordinates or velocities differ from the user function's q, q_t")
+        return tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st)
+
+    return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
+
+
+def _tangential_data(wheelset, tangential, hertz, omega: float, speed: float, reduction: np.ndarray,
+                     wheel_load_n: float) -> dict:
+    """Constant data of the tangential kernel: the wheel's displacement, convective (Omega
+    d/dtheta) and rigid rotation rows at the contacts (reduced by P), the sides s_k = sign(y_k),
+    the geometry (V, Omega, gamma, cos delta, sin delta, r_y, r_z), the patch constants
+    (a, b per N^(1/3); L1, L2, L3 per unit a; mu; app.contact.fastsim, app.contact.kalker) and
+    the linear creep coefficients G a b C_11 / V, G a b C_22 / V (N s/m) at twice the wheel load
+    (for the step check)."""
+    from app.contact.fastsim import _cached_coefficients
+    from app.contact.kalker import fastsim_flexibilities
+
+    P = reduction
+    X = np.stack([np.asarray(wheelset.point_modes[f"contact_{s}"], float) @ P for s in WHEELS])
+    Y = np.stack([omega * wheelset.circumferential_derivative_rows(f"contact_{s}") @ P for s in WHEELS])
+    R = rigid_rotation_rows(wheelset) @ P
+    side = np.array([np.sign(float(wheelset.points_m[f"contact_{s}"][1])) for s in WHEELS])
+    if not np.all(np.abs(side) == 1.0):
+        raise ValueError("contact points must lie off the wheelset's mid-plane (y != 0)")
+    delta = tangential.contact_angle_rad
+    ry, rz = tangential.rail_contact_arm_m(hertz.rail_head_transverse_radius_m)
+    geometry = np.array([speed, omega, float(tangential.conicity), np.cos(delta), np.sin(delta), ry, rz])
+    a1, b1 = (float(v) for v in hertz.semi_axes(1.0))
+    G = hertz.shear_modulus_pa
+    coef = _cached_coefficients(round(a1 / b1, 9), float(hertz.poisson_ratio))
+    l1, l2, l3 = fastsim_flexibilities(a1, b1, G, coef)
+    patch = np.array([a1, b1, l1 / a1, l2 / a1, l3 / a1, float(tangential.friction_coefficient)])
+    ab = a1 * b1 * (2.0 * wheel_load_n) ** (2.0 / 3.0)
+    creep = (G * ab * coef.c11 / speed, G * ab * coef.c22 / speed)
+    return {"wheel_rows": np.ascontiguousarray(X), "convective_rows": np.ascontiguousarray(Y),
+            "rotation_rows": np.ascontiguousarray(R), "side": side, "geometry": geometry, "patch": patch,
+            "grid": np.array(tangential.fastsim_grid, np.int64), "creep_coefficients": creep,
+            "model": tangential}
+
 
 def _add_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
     """The contact force user function (explicit solvers need no Jacobian; the static state is
     solved on the constraint assembly)."""
+    if system.tangential is not None:
+        return _add_tangential_contact_object(mbs, system, nodes)
     N = system.n_coordinates
     nw = system.n_wheel
     out = np.zeros(N)
@@ -285,6 +539,13 @@ def _add_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
 
 
+def _node_positions(track_groups, positions):
+    """(node, positions of its coordinates in the contact object's vector) of every track group."""
+    for j, groups in enumerate(track_groups):
+        for node, idx in groups:
+            yield node, positions[j][idx]
+
+
 def build_explicit_system(
     wheelset,
     tracks: Sequence,
@@ -301,19 +562,37 @@ def build_explicit_system(
     residual_flexibility: bool = True,
     wheel_residual_flexibility_m_per_n=(0.0, 0.0),
     geometric_stiffness: bool = True,
+    tangential=None,
+    hertz=None,
 ) -> ExplicitCoupledSystem:
     """Assemble the force-coupled system (module docstring); arguments as
-    :func:`app.coupled.system.build_coupled_system`."""
-    if speed_m_per_s < 0:
-        raise ValueError(f"speed_m_per_s = {speed_m_per_s}: must be >= 0")
+    :func:`app.coupled.system.build_coupled_system`, plus ``tangential`` (an
+    app.contact.tangential.TangentialContact; None or "none": normal contact only) and
+    ``hertz`` (the app.contact.hertz.HertzContact whose semi-axes FASTSIM uses; needed with
+    tangential contact). With tangential contact every track must model the lateral and
+    torsion directions."""
+    with_tangential = tangential is not None and tangential.enabled
+    if with_tangential and hertz is None:
+        raise ValueError("tangential contact needs the HertzContact (semi-axes, shear modulus)")
+    if speed_m_per_s < 0 or (with_tangential and speed_m_per_s == 0):
+        raise ValueError(f"speed_m_per_s = {speed_m_per_s}: must be > 0 with tangential contact (creepages are "
+                         f"slip velocities over V), >= 0 otherwise")
     tracks, wheel_track = track_forms(tracks, symmetric)
+    if with_tangential:
+        for tr in tracks:
+            missing = [d for d in ("lateral", "torsion") if d not in tr.params.directions]
+            if missing:
+                raise ValueError(f"tangential contact needs the rail's lateral and torsion modes: track directions "
+                                 f"{tr.params.directions} lack {missing}")
     n_tracks = len(tracks)
     omega = speed_m_per_s / wheel_radius_m
     n = wheelset.n_modes
     ops = wheelset_operators(wheelset, omega, suspension, axle_load_n, gravity_m_per_s2,
                              with_geometric=geometric_stiffness)
-    P = spin_free_basis(ops.spin_coefficients, n)
-    nw = n - 1
+    # the spin perturbation is held without tangential contact (nothing else restrains it) and
+    # free with it (the longitudinal creep forces act on it)
+    P = np.eye(n) if with_tangential else spin_free_basis(ops.spin_coefficients, n)
+    nw = P.shape[1]
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
@@ -336,6 +615,10 @@ def build_explicit_system(
     N = offset
     for j, tr in enumerate(tracks):
         row_functions.append(CompiledRailRow(tr._row_evaluator, positions[j], N))
+    if with_tangential:  # then the lateral rows of all tracks, then the torsion rows
+        for direction in ("lateral", "torsion"):
+            for j, tr in enumerate(tracks):
+                row_functions.append(CompiledRailRow(tr.row_evaluator(direction), positions[j], N))
     contacts = series_contacts(tracks, wheel_track, hertz_constant_n_per_m15, irregularities, residual_flexibility,
                                wheel_residual_flexibility_m_per_n)
     X = np.vstack([np.asarray(wheelset.point_modes[f"contact_{s}"], float)[2] for s in WHEELS])
@@ -344,6 +627,10 @@ def build_explicit_system(
         track_groups=track_groups, n_tracks=n_tracks, wheel_track=wheel_track, tracks=tracks,
         speed_m_per_s=speed_m_per_s, x0_m=x0_m, omega_rad_per_s=omega, contacts=contacts, operators=ops,
         reduction=P, wheel_rows=np.ascontiguousarray(X @ P), row_functions=row_functions, n_coordinates=N)
+    if with_tangential:
+        system.tangential = _tangential_data(wheelset, tangential, hertz, omega, speed_m_per_s, P, 0.5 * axle_load_n)
+        system.tangential["positions"] = {node: pos_of_node for node, pos_of_node in _node_positions(
+            track_groups, positions)}
     system.set_time_grid(integrator.time_step_s)
     system._build_constraint_system = lambda: build_coupled_system(
         wheelset, tracks, hertz_constant_n_per_m15, irregularities, speed_m_per_s, axle_load_n, wheel_radius_m,

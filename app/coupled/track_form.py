@@ -78,6 +78,11 @@ class CyclicTrackForm:
             return lambda x: self.rail_displacement_rows(np.atleast_1d(x))[0]
         return ev("vertical", True, cyclic_basis=self.T is not None)
 
+    def row_evaluator(self, direction: str):
+        """The track model's residual-flexibility-corrected row evaluator of ``direction``
+        ("vertical", "lateral" (m, +y) or "torsion" (rad about +x)) in the block coordinates."""
+        return self.track.row_evaluator(direction, True, cyclic_basis=self.T is not None)
+
     def rail_row(self, x_m: float) -> np.ndarray:
         """The rail vertical displacement row at one position x (m), block coordinates: the
         per-step evaluation of the moving contact (fast path of the track model)."""

@@ -69,7 +69,19 @@ RUN_FIELDS = {
     "modal_coordinates": ("1", "wheelset modal coordinates (n_t, n_modes), mass-normalised", False),
     "quasi_static_stress_amplitude_pa": ("Pa", "quasi-static (beam statics) stress amplitude A(t) at the section: "
                                          "sigma = A cos(theta) (app.post.quasi_static)", False),
+    # tangential contact (contact.tangential = "fastsim"; absent otherwise): on the wheel, contact frame
+    "longitudinal_force_n": ("N", "longitudinal creep force on the wheel (FASTSIM, along x) (n_t, n_wheels)", True),
+    "lateral_force_n": ("N", "lateral creep force on the wheel (FASTSIM, in the contact plane, t_y = n x t_x)", True),
+    "spin_moment_n_m": ("N m", "spin creep moment on the wheel about the contact normal", True),
+    "longitudinal_creepage": ("1", "longitudinal creepage xi per wheel", True),
+    "lateral_creepage": ("1", "lateral creepage eta per wheel", True),
+    "spin_creepage_per_m": ("1/m", "spin creepage phi per wheel", True),
+    "torsional_shear_stress_pa": ("Pa", "torsional shear stress T r / J at the section surface (n_t,)", False),
 }
+
+#: the tangential histories (None without tangential contact)
+TANGENTIAL_FIELDS = ("longitudinal_force_n", "lateral_force_n", "spin_moment_n_m", "longitudinal_creepage",
+                     "lateral_creepage", "spin_creepage_per_m", "torsional_shear_stress_pa")
 
 _OPTIONAL_ATTRS = ("seed", "wall_time_s", "n_steps", "excitation_frequency_hz", "corrugation_depth_pp_m",
                    "analysis_start_m", "material_point_angle_rad", "quasi_static_static_amplitude_pa")
@@ -207,6 +219,14 @@ class RunResult:
     #: (app.post.quasi_static): the field a static design calculation implies, sigma = A cos(theta)
     quasi_static_stress_amplitude_pa: np.ndarray | None = None
     quasi_static_static_amplitude_pa: float | None = None
+    #: tangential contact histories (TANGENTIAL_FIELDS; per wheel (n_t, n_w), the shear (n_t,))
+    longitudinal_force_n: np.ndarray | None = None
+    lateral_force_n: np.ndarray | None = None
+    spin_moment_n_m: np.ndarray | None = None
+    longitudinal_creepage: np.ndarray | None = None
+    lateral_creepage: np.ndarray | None = None
+    spin_creepage_per_m: np.ndarray | None = None
+    torsional_shear_stress_pa: np.ndarray | None = None
 
     def __post_init__(self):
         self.time_s = np.asarray(self.time_s, dtype=float)
@@ -221,6 +241,8 @@ class RunResult:
         self.sigma_static_pa = _opt_array(self.sigma_static_pa)
         self.modal_coordinates = _opt_array(self.modal_coordinates)
         self.quasi_static_stress_amplitude_pa = _opt_array(self.quasi_static_stress_amplitude_pa)
+        for name in TANGENTIAL_FIELDS:
+            setattr(self, name, _opt_array(getattr(self, name)))
         self.q_static_n = np.atleast_1d(np.asarray(self.q_static_n, dtype=float))
         self.wheel_names = tuple(self.wheel_names)
         self.omega_rad_per_s = float(self.omega_rad_per_s)
@@ -249,6 +271,11 @@ class RunResult:
         qs = self.quasi_static_stress_amplitude_pa
         if qs is not None and qs.shape != (n_t,):
             raise ResultsError(f"quasi_static_stress_amplitude_pa {qs.shape} must be (n_t,) = ({n_t},)")
+        for name in TANGENTIAL_FIELDS:
+            a = getattr(self, name)
+            shape = (n_t,) if name == "torsional_shear_stress_pa" else (n_t, n_w)
+            if a is not None and a.shape != shape:
+                raise ResultsError(f"{name} has shape {a.shape}, expected {shape}")
         if self.modal_coordinates is not None and self.modal_coordinates.shape[0] != n_t:
             raise ResultsError(f"modal_coordinates {self.modal_coordinates.shape} must have n_t = {n_t} rows")
         for name in list(RUN_FIELDS) + ["section_angles_rad", "sigma_static_pa", "q_static_n"]:
@@ -464,7 +491,7 @@ def _write_histories(h, result: RunResult) -> None:
 #: the ISO 3095 beyond-range rule, whether it applied and the level used (dB re 1 um), the
 #: track support preset, the centrifugal static correction added to the section stress (MPa)
 SUMMARY_METADATA_KEYS = ("iso3095_beyond_range", "iso3095_rule_applied", "iso3095_level_db",
-                         "track_support_preset", "centrifugal_correction_mpa")
+                         "track_support_preset", "centrifugal_correction_mpa", "tangential_model")
 
 
 #: a static reference stress below this (Pa) is round-off of a model that carries no stress: no
@@ -554,4 +581,17 @@ def summarise(result: RunResult, theta0_rad: float | None = None) -> dict:
     if result.section_stress_pa is not None and result.sigma_static_pa is not None:
         out.update(_stress_summary(result, theta0_rad))
     out.update(_quasi_static_summary(result))
+    out.update(_tangential_summary(result, m))
     return _jsonable(out)
+
+
+def _tangential_summary(result: RunResult, mask) -> dict:
+    """Tangential keys (over the analysed samples): lateral_force_max_n and
+    longitudinal_force_max_n, the largest |creep force| on a wheel (N; FASTSIM's forces in the
+    contact frame), and torsional_shear_max_mpa, the largest |tau| at the section (MPa); None
+    without tangential contact (tangential_model "none" or a result before issue 12)."""
+    def peak(a, scale=1.0):
+        return None if a is None else float(np.max(np.abs(a[mask]))) / scale
+    return {"lateral_force_max_n": peak(result.lateral_force_n),
+            "longitudinal_force_max_n": peak(result.longitudinal_force_n),
+            "torsional_shear_max_mpa": peak(result.torsional_shear_stress_pa, 1e6)}

@@ -225,3 +225,32 @@ def centrifugal_correction_pa(model, omega_rad_per_s: float, section: int = 0):
     if res is None:
         return np.zeros(len(sec.angles_rad))
     return float(omega_rad_per_s) ** 2 * np.asarray(res, float)
+
+
+def section_torque_n_m(longitudinal_force_n, wheel_rotation_rad, time_s, wheel_radius_m: float,
+                       outboard_polar_inertia_kg_m2: float) -> np.ndarray:
+    """Torque T(t) (N m) transmitted through an axle section between the wheels, from the free
+    body of the part outboard of it (one wheel with its axle length):
+
+        J_out phi'' = -R F_x + T   ->   T = J_out phi'' + R F_x,
+
+    F_x (N) the longitudinal contact force on that wheel (track x, at the contact point a radius
+    R below the axle: moment -R F_x about +y), phi (rad) the wheel's rotation perturbation about
+    +y (its axisymmetric, n = 0, modal part: rigid spin and torsion modes), J_out (kg m^2) the
+    outboard part's polar mass moment. phi'' by second-order central differences of the
+    recorded samples (one-sided at the ends); the outboard part is taken as rotating with its
+    wheel (its own torsional flexibility beyond the section is not resolved)."""
+    t = np.asarray(time_s, float)
+    phi = np.asarray(wheel_rotation_rad, float)
+    acc = np.gradient(np.gradient(phi, t), t) if t.size >= 3 else np.zeros_like(phi)
+    return float(outboard_polar_inertia_kg_m2) * acc + float(wheel_radius_m) * np.asarray(longitudinal_force_n, float)
+
+
+def torsional_shear_stress_pa(torque_n_m, outer_radius_m: float, inner_radius_m: float = 0.0) -> np.ndarray:
+    """Surface shear stress of a circular (hollow) shaft under torque T (N m): tau = T r / J_p (Pa),
+    J_p = pi (r^4 - r_i^4) / 2 (m^4), r the outer radius (m)."""
+    r, ri = float(outer_radius_m), float(inner_radius_m)
+    if not (r > 0.0 and 0.0 <= ri < r):
+        raise StressInputError(f"outer_radius_m = {outer_radius_m}, inner_radius_m = {inner_radius_m}: need "
+                               f"0 <= inner < outer")
+    return np.asarray(torque_n_m, float) * r / (0.5 * math.pi * (r ** 4 - ri ** 4))

@@ -1,0 +1,230 @@
+"""Tangential (FASTSIM) contact in the coupled explicit run (issue 12, the coupling part).
+
+References are independent of the coupling code: finite differences of the FE mode shapes for
+the Eulerian convective rows, the single-contact FASTSIM (app.contact.fastsim.fastsim, its own
+input checks, Kalker table look-up and flexibilities) and Kalker's linear theory for the steady
+spin forces, the track model's own static flexibility for the rail coupling, FASTSIM's
+dissipation (the creep forces never put power into the system) and mirror symmetry.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from coupled_support import simulation
+
+
+def _settled(overrides=(), rigid=False):
+    """(simulation, explicit system) in the settled steady state (static solve + tangential settle)."""
+    from app.coupled.solver import solve_static
+
+    sim = simulation(["excitation.type='none'", "outputs.plots=false"] + list(overrides), rigid=rigid)
+    system = sim.build()
+    forces = solve_static(system)
+    return sim, system, forces
+
+
+# ------------------------------------------------------------------ wheelset rows
+@pytest.fixture(scope="module")
+def coarse_modes():
+    """A coarse 60-mode wheelset with its FE mode set (15 s): the shapes can be evaluated anywhere."""
+    from fe_import.geometry import WheelsetGeometry
+    from fe_import.modes import assemble_modal_model
+
+    return assemble_modal_model(WheelsetGeometry(), 60, element_size_m=0.02)
+
+
+def test_convective_rows_are_the_circumferential_derivative_of_the_fe_modes(coarse_modes):
+    """Omega dPhi/dtheta at the treads from the harmonic class and partner equals the central
+    difference of the FE shapes (fe_import.modes.mode_values_at) at theta = pi +/- 1e-5. The
+    difference's truncation error is n^3 dtheta^2 / 6 <~ 2e-8 of the row for harmonics n <= 10
+    and its round-off ~1e-16 / 1e-5: 1e-7 of the largest entry bounds both."""
+    from fe_import.geometry import WheelsetGeometry
+    from fe_import.modes import mode_values_at
+
+    model, ms = coarse_modes
+    g = WheelsetGeometry()
+    h = 1e-5
+    for name, y in (("contact_left", -g.contact_y_m), ("contact_right", g.contact_y_m)):
+        got = model.circumferential_derivative_rows(name)
+        fd = (mode_values_at(ms, g.wheel_radius_m, y, math.pi + h)
+              - mode_values_at(ms, g.wheel_radius_m, y, math.pi - h)) / (2 * h)
+        assert np.max(np.abs(got - fd)) < 1e-7 * np.max(np.abs(fd))
+        assert np.max(np.abs(fd)) > 0.01  # the bending and wheel modes do move along the tread
+
+
+def test_rigid_rows_give_the_rigid_motions():
+    """Rigid fields (rigid_field_coefficients: the least-squares coefficients of each unit
+    rigid field at the named points) through the rotation and convective rows: a unit spin gives
+    rotation (0, 1, 0) and, at the tread bottom (0, y, -R), the convective derivative
+    e_y x (e_y x x) = (0, 0, R); translations give no rotation and no convective velocity (a
+    translation field does not vary along theta in Cartesian components). 1e-9: the fields are
+    reproduced to the least-squares round-off of the rigid modes."""
+    from app.coupled.system import rigid_field_coefficients, rigid_rotation_rows
+    from coupled_support import wheelset_model
+
+    model = wheelset_model()
+    nr = model.n_rigid
+    pm, pts = model.point_modes, model.points_m
+    R = rigid_rotation_rows(model)
+    spin = np.zeros(model.n_modes)
+    spin[:nr] = rigid_field_coefficients(pm, pts, nr, lambda u: np.array([u[2], 0.0, -u[0]]))
+    assert R @ spin == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)
+    for k in range(3):
+        t = np.zeros(model.n_modes)
+        t[:nr] = rigid_field_coefficients(pm, pts, nr, lambda u, k=k: np.eye(3)[k])
+        assert np.max(np.abs(R @ t)) < 1e-9
+        for name in ("contact_left", "contact_right"):
+            assert np.max(np.abs(model.circumferential_derivative_rows(name) @ t)) < 1e-9
+    for name in ("contact_left", "contact_right"):
+        Rw = -float(pts[name][2])
+        assert model.circumferential_derivative_rows(name) @ spin == pytest.approx([0.0, 0.0, Rw], abs=1e-9)
+
+
+# ------------------------------------------------------------------ steady state
+def test_steady_spin_forces_are_equal_and_opposite_and_match_single_contact_fastsim():
+    """Settled steady state, default 1:40 cone on a 1:40 rail: the spin creepage is
+    -s sin(delta) Omega' / V ~ -s sin(delta) / R0 (free rolling at the settled spin Omega', no
+    yaw), the lateral forces are
+    mirror images (zero net lateral force, 1e-9: mirror round-off), the net longitudinal force
+    is zero (free rolling) and each wheel's force equals the single-contact FASTSIM with the
+    settled normal force and creepages: 1e-9 on the same grid (same arithmetic; only the
+    creepage round trip), 1.5 % on the calculator's converged (40, 40) grid (the coupled run's
+    (12, 12) grid: FASTSIM's error with spin is first order in 1/n, measured 0.9 % here), and
+    Kalker's linear theory Fy = -G c^3 C23 phi within 10 % (at 6 % of saturation the
+    simplified theory is slightly nonlinear and its spin term differs from Kalker's by design,
+    app.contact.fastsim)."""
+    from app.contact.fastsim import fastsim
+    from app.contact.kalker import kalker_coefficients
+
+    sim, system, forces = _settled()
+    st = system.static_contact_state
+    hertz, tang = sim.case.contact, sim.case.tangential
+    delta = math.atan(tang.conicity)
+    side = system.tangential["side"]
+    R0 = hertz.wheel_rolling_radius_m
+    V = sim.case.speed_m_per_s
+    spin = V / R0 + system.steady_spin_rate_rad_per_s  # the settled free-rolling spin (rad/s)
+    assert abs(system.steady_spin_rate_rad_per_s) < 1e-4 * V / R0  # a small correction of Omega
+    for k in range(2):
+        assert st[k, 6] == pytest.approx(-side[k] * math.sin(delta) * spin / V, rel=1e-12)  # phi (1/m)
+    assert abs(st[0, 2] + st[1, 2]) < 1e-9 * abs(st[0, 2])          # net lateral force
+    assert abs(st[0, 1] + st[1, 1]) < 1e-6 * abs(st[0, 2])          # net longitudinal force (settle tolerance)
+    assert abs(st[0, 2]) > 500.0                                     # a real spin force (~1.2 kN)
+    G, nu = hertz.shear_modulus_pa, hertz.poisson_ratio
+    for k in range(2):
+        N, xi, eta, phi = st[k, 0], st[k, 4], st[k, 5], st[k, 6]
+        a, b = hertz.semi_axes(N)
+        same = fastsim(a, b, N, xi, eta, phi, tang.friction_coefficient, G, nu, grid=tang.fastsim_grid)
+        assert (st[k, 1], st[k, 2], st[k, 3]) == pytest.approx((same.fx_n, same.fy_n, same.mz_n_m), rel=1e-9, abs=1e-6)
+        fine = fastsim(a, b, N, 0.0, 0.0, -side[k] * math.sin(delta) / R0, tang.friction_coefficient, G, nu)
+        assert st[k, 2] == pytest.approx(fine.fy_n, rel=1.5e-2)
+        c = math.sqrt(a * b)
+        linear = -G * c ** 3 * kalker_coefficients(a / b, nu).c23 * phi
+        assert st[k, 2] == pytest.approx(linear, rel=0.1)
+
+
+def test_rail_coupling_reproduces_the_track_models_static_lateral_and_torsional_flexibility():
+    """In the settled state the track carries only the contact forces, so the rail's lateral
+    displacement and twist under the contact, from the coupling rows (plus the truncated
+    modes' own-load flexibility, which the creepage does not need), must equal the track
+    model's own static point response (TrackModel.static_deflection: full rows, exact static
+    flexibility at any f_max) to the lateral force s F_y and the moment about the shear centre.
+    1e-8: two linear solves of the same well-conditioned static problem (pads 100 MN/m against
+    the rail's bending) and the settle's 1e-10 residual."""
+    sim, system, forces = _settled()
+    d = system.tangential
+    st = system.static_contact_state
+    q = np.asarray(system.mbs.systemData.GetODE2Coordinates())
+    rows = system._rows_at(system.x0_m)
+    track = system.tracks[0]
+    cd, sd, ry, rz = d["geometry"][3], d["geometry"][4], d["geometry"][5], d["geometry"][6]
+    k = 0
+    s = d["side"][k]
+    N, fy = st[k, 0], st[k, 2]
+    f1, f2 = -s * sd * N + cd * fy, cd * N + s * sd * fy      # force on the wheel (y, z)
+    lateral_load = -s * f1                                     # on the rail, rail axes (field side +)
+    moment = -ry * f2 + s * rz * f1                            # about the shear centre (+x, rail axes)
+    x = system.x0_m
+    v = rows[1] @ q + track.track.load_point_flexibility(x, "lateral")[0] * lateral_load
+    theta = rows[2] @ q + track.track.load_point_flexibility(x, "torsion")[0] * moment
+    # both wheels load the one (doubled) rail with the same mirrored force: the one-rail response
+    assert v == pytest.approx(track.track.static_deflection(x, lateral_load, "lateral"), rel=1e-8)
+    assert theta == pytest.approx(track.track.static_deflection(x, moment, "torsion"), rel=1e-8)
+    assert abs(v) > 1e-6  # the rail does deflect (~10 um under ~1.2 kN on 100 MN/m pads)
+
+
+# ------------------------------------------------------------------ dynamic runs
+def test_flat_cone_on_an_upright_rail_gives_no_tangential_force_on_a_smooth_run():
+    """Conicity 0 and rail inclination 0: the normal is vertical and passes through the shear
+    centre, the rigid symmetric wheelset only bounces on the sleeper-passing track, every
+    creepage is identically zero, so every creep force must vanish; 1e-6 N (1e-11 of the wheel
+    load) admits round-off only: any kinematic coupling would give forces of newtons or more."""
+    sim = simulation(["excitation.type='none'", "outputs.plots=false", "contact.conicity=0.0",
+                      "contact.rail_inclination=0.0", "run.run_in_m=0.5", "run.length_m=1.0"], rigid=True)
+    res = sim.run()
+    for name in ("longitudinal_force_n", "lateral_force_n", "spin_moment_n_m"):
+        assert np.max(np.abs(getattr(res, name))) < 1e-6, name
+    assert np.ptp(res.contact_force_n[:, 0]) > 100.0  # the sleeper passing does load the contact
+
+
+def test_creep_forces_dissipate_and_the_free_spin_stays_bounded_under_a_wheel_flat():
+    """A wheel flat (impacts, loss of contact, the axle's torsion modes and the free spin
+    excited): at every recorded sample the creep power Fx xi + Fy eta + Mz phi (times V) is
+    <= 0 (FASTSIM's tractions oppose the slip; round-off allowance 1e-9 of |F| |creepage|),
+    and the free spin's rate stays bounded: its largest excursion over the second half of the
+    run is not above the first half's (no growth; the creep forces damp the spin)."""
+    sim = simulation(["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=100",
+                      "solver.time_step_s=2e-5", "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false",
+                      "outputs.save_modal_coordinates=true"])
+    res = sim.run()
+    P = (res.longitudinal_force_n * res.longitudinal_creepage + res.lateral_force_n * res.lateral_creepage
+         + res.spin_moment_n_m * res.spin_creepage_per_m)
+    scale = (np.abs(res.longitudinal_force_n * res.longitudinal_creepage) + np.abs(
+        res.lateral_force_n * res.lateral_creepage) + np.abs(res.spin_moment_n_m * res.spin_creepage_per_m))
+    assert np.all(P <= 1e-9 * scale + 1e-300)
+    assert np.max(scale) > 1.0  # the creep forces do work
+    assert np.max(res.contact_force_n[:, 0]) > 2 * res.q_static_n[0]  # the impacts happen
+    from app.coupled.system import rigid_field_coefficients
+    model = sim.wheelset
+    nr = model.n_rigid
+    a = rigid_field_coefficients(model.point_modes, model.points_m, nr, lambda u: np.array([u[2], 0.0, -u[0]]))
+    spin_angle = res.modal_coordinates[:, :nr] @ a / (a @ a)
+    rate = np.gradient(spin_angle, res.time_s)
+    half = rate.size // 2
+    rate = rate - np.median(rate)
+    assert np.max(np.abs(rate[half:])) <= np.max(np.abs(rate[:half])) * 1.0 + 1e-12
+    assert np.all(np.isfinite(res.torsional_shear_stress_pa))
+    assert np.max(np.abs(res.torsional_shear_stress_pa)) > 0.0
+
+
+def test_torsional_shear_is_the_shaft_formula():
+    """tau = T r / J_p for a circular shaft: for a solid shaft 16 T / (pi d^3), for a hollow one
+    16 T d / (pi (d^4 - d_i^4)) (the textbook forms, written independently); the section
+    torque of a rigid outboard part at constant spin rate is R F_x."""
+    from app.post.stresses import section_torque_n_m, torsional_shear_stress_pa
+
+    T, d, di = 5e3, 0.18, 0.06
+    assert torsional_shear_stress_pa(T, d / 2) == pytest.approx(16 * T / (math.pi * d ** 3), rel=1e-12)
+    assert torsional_shear_stress_pa(T, d / 2, di / 2) == pytest.approx(16 * T * d / (math.pi * (d ** 4 - di ** 4)),
+                                                                       rel=1e-12)
+    t = np.linspace(0.0, 0.1, 11)
+    assert section_torque_n_m(np.full(11, 1e3), 5.0 * t, t, 0.46, 80.0) == pytest.approx(np.full(11, 460.0))
+
+
+def test_tangential_switch_is_range_checked_and_generalized_alpha_refuses_fastsim():
+    from app.config.case import CaseError, case_from_dict
+
+    for key, value, words in (("contact.tangential", "'kalker'", "fastsim"), ("contact.friction_coefficient", "0",
+                                                                              "friction_coefficient"),
+                              ("contact.conicity", "1.5", "conicity"), ("contact.fastsim_grid", "[1, 12]", "grid")):
+        with pytest.raises(CaseError) as e:
+            case_from_dict({}, [f"{key}={value}"])
+        assert words in str(e.value) and "\n" not in str(e.value)
+    with pytest.raises(CaseError, match="contact.tangential"):
+        case_from_dict({}, ["solver.scheme='generalized_alpha'"])
+    assert case_from_dict({}, ["solver.scheme='generalized_alpha'", "contact.tangential='none'"]).tangential.tangential \
+        == "none"
+    assert case_from_dict({}).tangential.tangential == "fastsim"
