@@ -157,7 +157,8 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
     ~30 N), so that the 1e-5 of the force range asserted is round-off, not solver slack."""
     common = ["speed_kmh=150", "excitation.type='harmonic'", "excitation.wavelength_m=0.1",
               "excitation.depth_pp_m=2e-5", "run.run_in_m=0.5", "run.length_m=1.0", "outputs.plots=false",
-              "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8"]
+              "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8",
+              "solver.time_step_s=2.5e-5"]  # the creep damping at 150 km/h allows h < 2.8e-5 s
     one = simulation(common, rigid=False).run()
     sim2 = simulation(common + ["track.rails='two'"], rigid=False)
     # with tangential contact too: each rail's lateral and torsion coordinates are positive
@@ -172,8 +173,9 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
 def test_a_flat_on_one_wheel_of_two_rails_loads_that_wheel_only_at_the_impact():
     sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
                       "excitation.wheels=['left']", "track.rails='two'", "run.run_in_m=1.0", "run.length_m=3.0",
-                      "outputs.plots=false", "solver.time_step_s=2e-5"], rigid=False)
-    # 2e-5 s: at 50 km/h the creep damping (G a b C_ii / V) needs a finer explicit step than 4e-5 s
+                      "outputs.plots=false", "contact.tangential='none'"], rigid=False)
+    # normal contact: the asymmetric loss of contact (the two-rail tangential model is checked
+    # against the one-rail model above)
     sim.track_models = [track_model(sim.case.tangential.enabled)] * 2
     res = sim.run()
     F = res.contact_force_n
@@ -190,7 +192,8 @@ def test_summary_says_exactly_what_produced_it(tmp_path):
     from app.runs import run_case
     from app.config.case import case_from_dict
 
-    overrides = ["speed_kmh=120", "name='probe'", "excitation.type='harmonic'", "excitation.tuned_to='pinned_pinned'",
+    overrides = ["speed_kmh=120", "solver.time_step_s=2.5e-5", "name='probe'", "excitation.type='harmonic'",
+                 "excitation.tuned_to='pinned_pinned'",
                  "excitation.depth_pp_m=1e-5", "run.run_in_m=0.3", "run.length_m=0.4", "outputs.plots=false"]
     sim = simulation(overrides, rigid=True)
     summary = run_case(sim.case, tmp_path / "out", progress=False, wheelset_model=wheelset_model(),

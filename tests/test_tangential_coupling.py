@@ -175,9 +175,10 @@ def test_creep_forces_dissipate_and_the_free_spin_stays_bounded_under_a_wheel_fl
     excited): at every recorded sample the creep power Fx xi + Fy eta + Mz phi (times V) is
     <= 0 (FASTSIM's tractions oppose the slip; round-off allowance 1e-9 of |F| |creepage|),
     and the free spin's rate stays bounded: its largest excursion over the second half of the
-    run is not above the first half's (no growth; the creep forces damp the spin)."""
+    run is not above the first half's (no growth; the creep forces damp the spin). 1.6e-5 s:
+    at 100 km/h the creep damping allows h < 1.86e-5 s."""
     sim = simulation(["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=100",
-                      "solver.time_step_s=2e-5", "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false",
+                      "solver.time_step_s=1.6e-5", "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false",
                       "outputs.save_modal_coordinates=true"])
     res = sim.run()
     P = (res.longitudinal_force_n * res.longitudinal_creepage + res.lateral_force_n * res.lateral_creepage

@@ -138,13 +138,15 @@ def same_scheme_case(case):
     """The case both runs of a comparison integrate: the FFRF body needs the constraint assembly,
     so both use generalized-alpha (the comparison then measures the formulations, not two
     integrators), at the case's step, or at generalized-alpha's default step when the case has
-    the RK44 default."""
+    the RK44 default; with normal contact only (``contact.tangential = "none"``: the constraint
+    assembly and the FFRF body have no tangential contact)."""
     if case.solver.scheme == "generalized_alpha":
         return case
     h = case.solver.time_step_s
     if h == DEFAULT_TIME_STEP_S[case.solver.scheme]:  # the other scheme's default: take this one's
         h = DEFAULT_TIME_STEP_S["generalized_alpha"]
-    return case.with_overrides(["solver.scheme='generalized_alpha'", f"solver.time_step_s={h!r}"])
+    return case.with_overrides(["solver.scheme='generalized_alpha'", f"solver.time_step_s={h!r}",
+                                "contact.tangential='none'"])
 
 
 def compare_ffrf(case, eulerian: Simulation | None = None, progress=None, **ffrf_options) -> FFRFComparison:

@@ -133,7 +133,7 @@ def _number(name, value, low, high, low_open=False, high_open=False) -> float:
 #: when the case sets none (track.f_max_lateral_hz / track.f_max_torsion_hz): chosen by the
 #: convergence study of benchmarks/README.md ("tangential"); the residual-flexibility-corrected
 #: rows keep the static lateral and torsional flexibility exact at any limit.
-TANGENTIAL_F_MAX_HZ = {"lateral": 3000.0, "torsion": 1000.0}
+TANGENTIAL_F_MAX_HZ = {"lateral": 3000.0, "torsion": 2000.0}
 
 
 def track_parameters_for(params, tangential: TangentialContact):

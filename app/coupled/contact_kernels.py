@@ -12,6 +12,13 @@ rail displacement row of track j under the contact at x (``CyclicTrackForm.rail_
 row depends on the contact position only, so it is evaluated once per distinct stage time
 (:class:`CompiledRailRow`, the same closed form as ``app.track.model.RailRowEvaluator``), and
 the force law on the coordinates is one compiled call (:func:`contact_forces`).
+
+With tangential contact (app.contact.tangential) :func:`tangential_contact_forces` replaces it:
+the normal force along the inclined contact normal, the creepages of the wheel and rail material
+at the contact (wheel rows, their Eulerian convective rows Omega dPhi/dtheta, rigid rotation
+rows; rail vertical, lateral and torsion rows), FASTSIM's forces (the compiled march of
+app.contact.fastsim, evaluated at every stage) and their generalised forces on the wheel and,
+about the shear centre, on the rail.
 """
 from __future__ import annotations
 

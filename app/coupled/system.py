@@ -33,7 +33,10 @@ only per-step Python work is one pre-step update of the moving contact rows and 
   the rail: the Lagrange multipliers give an arrow-shaped sparse Jacobian instead of the dense
   rank-one block a direct force coupling would create.
 * the spin perturbation (the rigid rotation about the axle) is held at zero: Omega is
-  prescribed, and without tangential contact forces nothing else restrains it.
+  prescribed, and without tangential contact forces nothing else restrains it. This assembly
+  (generalized-alpha) has normal contact only; the tangential (FASTSIM) contact with the free
+  spin is coupled in the force assembly (app.coupled.system_explicit), and a case asking for it
+  with generalized-alpha is refused (app.config.case).
 
 Signs: z up; displacements positive up; delta > 0 is compression.
 """

@@ -302,7 +302,8 @@ class ExplicitCoupledSystem:
         J = K + sum_k k_k g_k g_k^T (the normal contacts' series tangent stiffness along their
         generalised directions g_k; the tangential forces' weak dependence on q is iterated),
         the spin perturbation held (a cyclic coordinate: no force depends on it). Stops at
-        |residual| < tolerance |f_w|; raises SimulationError otherwise."""
+        |residual| < tolerance |f_contact| (the generalised contact force of the start state);
+        raises SimulationError otherwise."""
         from app.errors import SimulationError
 
         import scipy.sparse.linalg as spla
@@ -343,7 +344,11 @@ class ExplicitCoupledSystem:
         out = np.zeros(N)
         st = np.zeros((2, 8))
         wt = np.asarray(self.wheel_track, np.int64)
-        ref = max(np.linalg.norm(f_ext), 1.0)
+        # residual reference: the contacts' generalised force (the wheel load vector also holds
+        # the large centrifugal modal force Omega^2 Phi^T c, which would make the test loose)
+        ref = max(float(np.linalg.norm(tangential_contact_forces(
+            q, zero, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"], rows, wt, d["side"],
+            d["geometry"], r, c, CH, d["patch"], d["grid"], out, st))), 1.0)
         # the normal contacts' generalised directions g_k (d e_n / dq) and J0^-1 g_k (Woodbury)
         G = np.zeros((N, 2))
         for k in range(2):
@@ -351,31 +356,6 @@ class ExplicitCoupledSystem:
             G[:nw, k] = -s * sd * d["wheel_rows"][k, 1] + cd * d["wheel_rows"][k, 2]
             G[:, k] -= rows[j] * cd + rows[nt + j] * (-sd) + rows[2 * nt + j] * (ry * cd + rz * sd)
         Z = lu.solve(G)
-        for it in range(max_iterations):
-            f_c = tangential_contact_forces(q, zero, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"],
-                                            rows, wt, d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"],
-                                            out, st).copy()
-            res = f_ext + f_c - K @ q
-            res -= spin * (spin @ res)
-            if np.linalg.norm(res) < tolerance * ref:
-                break
-            kt = np.zeros(2)
-            for k in range(2):
-                F = st[k, 0]
-                if F > 0.0:
-                    kh = 1.5 * CH ** (2.0 / 3.0) * F ** (1.0 / 3.0)
-                    kt[k] = kh / (1.0 + c[k] * kh)
-            # (J0 + G diag(kt) G^T)^-1 res by Woodbury
-            y = lu.solve(res)
-            act = kt > 0.0
-            if act.any():
-                Ga, Za = G[:, act], Z[:, act]
-                small = np.diag(1.0 / kt[act]) + Ga.T @ Za
-                y -= Za @ np.linalg.solve(small, Ga.T @ y)
-            q += y
-        else:
-            raise SimulationError(f"steady tangential contact state not found in {max_iterations} iterations "
-                                  f"(relative residual {np.linalg.norm(res) / ref:.2e})")
         # free rolling: the steady spin perturbation rate w (rad/s) that makes the net
         # longitudinal force zero (the static deformation changes the effective rolling radius,
         # Omega dX/dtheta q, so the rigid spin alone leaves a steady xi); the secant on
@@ -385,21 +365,60 @@ class ExplicitCoupledSystem:
                                                     np.zeros(self.reduction.shape[0] - len(self.operators.spin_coefficients))])
         qd = np.zeros(N)
 
+        def settle_q(qd):
+            for it in range(max_iterations):
+                f_c = tangential_contact_forces(q, qd, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"],
+                                                rows, wt, d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"],
+                                                out, st).copy()
+                res = f_ext + f_c - K @ q
+                res -= spin * (spin @ res)
+                if np.linalg.norm(res) < tolerance * ref:
+                    break
+                kt = np.zeros(2)
+                for k in range(2):
+                    F = st[k, 0]
+                    if F > 0.0:
+                        kh = 1.5 * CH ** (2.0 / 3.0) * F ** (1.0 / 3.0)
+                        kt[k] = kh / (1.0 + c[k] * kh)
+                # (J0 + G diag(kt) G^T)^-1 res by Woodbury
+                y = lu.solve(res)
+                act = kt > 0.0
+                if act.any():
+                    Ga, Za = G[:, act], Z[:, act]
+                    small = np.diag(1.0 / kt[act]) + Ga.T @ Za
+                    y -= Za @ np.linalg.solve(small, Ga.T @ y)
+                q[:] += y
+            else:
+                raise SimulationError(f"steady tangential contact state not found in {max_iterations} iterations "
+                                      f"(relative residual {np.linalg.norm(res) / ref:.2e})")
+
         def net_fx(w):
             qd[:nw] = w * a_spin
             tangential_contact_forces(q, qd, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"], rows, wt,
                                       d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"], out, st)
             return st[0, 1] + st[1, 1]
 
-        w0, g0 = 0.0, net_fx(0.0)
-        scale = 1e-9 * max(abs(st[0, 2]) + abs(st[1, 2]), abs(st[0, 0]) * 1e-3, 1.0)
-        w1 = -1e-3 * self.omega_rad_per_s * np.sign(g0) if g0 != 0.0 else 0.0
-        g1 = net_fx(w1)
-        for _ in range(50):
-            if abs(g1) <= scale or g1 == g0:
-                break
-            w0, g0, w1 = w1, g1, w1 - g1 * (w1 - w0) / (g1 - g0)
+        def settle_spin():
+            w0, g0 = 0.0, net_fx(0.0)
+            scale = 1e-9 * max(abs(st[0, 2]) + abs(st[1, 2]), abs(st[0, 0]) * 1e-3, 1.0)
+            w1 = -1e-3 * self.omega_rad_per_s * np.sign(g0) if g0 != 0.0 else 0.0
             g1 = net_fx(w1)
+            for _ in range(50):
+                if abs(g1) <= scale or g1 == g0:
+                    break
+                w0, g0, w1 = w1, g1, w1 - g1 * (w1 - w0) / (g1 - g0)
+                g1 = net_fx(w1)
+            net_fx(w1)
+            return w1
+
+        # alternate: q at the current spin rate, then the spin rate at that q (weakly coupled:
+        # the spin rate changes the forces by ~1e-5; three rounds reach round-off)
+        w1 = 0.0
+        for _ in range(3):
+            qd[:nw] = w1 * a_spin
+            settle_q(qd)
+            w1 = settle_spin()
+        qd[:nw] = w1 * a_spin
         net_fx(w1)
         sd_ = self.mbs.systemData
         for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
