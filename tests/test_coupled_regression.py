@@ -1,7 +1,9 @@
 """Golden-master regression of the coupled simulation (tight tolerance; not a validation).
 
 The reference case shortened to 1 m run-in + 2 m (harmonic 60 mm, 10 x ISO 3095, 300 km/h,
-flexible wheelset, default static correction). The pinned numbers live in
+flexible wheelset, default static correction), with the default scheme (RK44, 4e-5 s) and the
+default tangential contact (FASTSIM; regenerated for issue 12: before, generalized-alpha with
+normal contact only). The pinned numbers live in
 tests/data/coupled_regression.json; regenerate them deliberately with
 ``python tests/test_coupled_regression.py --regenerate`` after a change that is meant to alter
 the results, and say why in the commit.
@@ -15,10 +17,11 @@ from pathlib import Path
 import pytest
 
 DATA = Path(__file__).resolve().parent / "data" / "coupled_regression.json"
-# pinned to the scheme the numbers were made with (generalized-alpha, h = 2.5e-5 s); the default
-# scheme became RK44 (issue 14): its numbers on this case are in benchmarks/README.md ("schemes")
-# and checked against converged generalized-alpha in tests/test_schemes.py
-OVERRIDES = ["run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false", "solver.scheme='generalized_alpha'"]
+# the defaults (RK44 at 4e-5 s, contact.tangential = "fastsim"); the normal-contact model is
+# pinned by tests/test_schemes.py (against converged generalized-alpha)
+OVERRIDES = ["run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false"]
+KEYS = ("k_q", "k_sigma", "q_max_n", "q_min_n", "sigma_max_mpa", "q_excitation_amplitude_n", "lateral_force_max_n",
+        "longitudinal_force_max_n", "torsional_shear_max_mpa")
 
 
 def _compute():
@@ -27,15 +30,16 @@ def _compute():
 
     s = summarise(simulation(["excitation.type='harmonic'", "excitation.wavelength_m=0.06",
                               "excitation.iso3095_multiple=10", "speed_kmh=300"] + OVERRIDES).run())
-    return {k: s[k] for k in ("k_q", "k_sigma", "q_max_n", "q_min_n", "sigma_max_mpa", "q_excitation_amplitude_n")}
+    return {k: s[k] for k in KEYS}
 
 
 def test_shortened_reference_case_reproduces_the_pinned_numbers():
     ref = json.loads(DATA.read_text())
     got = _compute()
-    # 1e-4: same code and inputs; only round-off (BLAS, sparse LU ordering) acting through the
-    # Newton tolerance (1e-6 relative, 1 N absolute: the peak force moves by ~30 N of 1e5 when
-    # the iteration history changes) may move these numbers
+    # 1e-4: same code and inputs; only round-off (BLAS summation order in the rail rows and the
+    # Exudyn linear parts, the settle's LU) may move these numbers; the explicit scheme has no
+    # iteration tolerance to amplify it (measured: identical across processes, test_sweep_runs)
+    assert set(ref) == set(KEYS)
     for k, v in ref.items():
         assert got[k] == pytest.approx(v, rel=1e-4), k
 
