@@ -145,7 +145,10 @@ def test_run_stress_includes_the_correction(built, wheelset):
     case = case_from_dict({"speed_kmh": 300.0, "wheelset": {"model": wheelset, "n_modes": 100},
                            "excitation": {"type": "none"}, "run": {"run_in_m": 0.05, "length_m": 0.05},
                            "outputs": {"plots": False, "save_modal_coordinates": True}})
-    res = Simulation(case, wheelset_model=model, track_models=[build_track(TrackParameters())]).run()
+    from app.contact.tangential import track_parameters_for
+
+    track = build_track(track_parameters_for(TrackParameters(), case.tangential))  # the case's rail directions
+    res = Simulation(case, wheelset_model=model, track_models=[track]).run()
     sec = model.sections[0]
     kept = model.rigid() if wheelset == "rigid" else model
     corr = OMEGA_300 ** 2 * kept.centrifugal_residual_stress_per_omega2()

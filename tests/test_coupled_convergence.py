@@ -40,7 +40,8 @@ def _factors(time_step_s: float, n_keep: int, n_residual: int):
     case = load_case(CASE, [f"solver.time_step_s={time_step_s}", f"wheelset.n_modes={n_keep}",
                             f"wheelset.residual_modes={n_residual}", "outputs.plots=false"])
     base = _model(max(n_residual, n_keep))
-    s = summarise(Simulation(case, wheelset_model=base, track_models=[track_model()]).run())
+    s = summarise(Simulation(case, wheelset_model=base,
+                             track_models=[track_model(case.tangential.enabled)]).run())
     return s["k_q"], s["k_sigma"]
 
 

@@ -98,7 +98,8 @@ def test_solver_failure_reports_time_and_state_and_writes_nothing(tmp_path, monk
     from app import runs as rc
     from app.errors import SimulationError
 
-    sim = simulation(["speed_kmh=100", "run.run_in_m=0.5", "run.length_m=0.5"], rigid=True)
+    # 2e-5 s: the creep damping at 100 km/h allows h < 2.3e-5 s (rigid wheelset)
+    sim = simulation(["speed_kmh=100", "run.run_in_m=0.5", "run.length_m=0.5", "solver.time_step_s=2e-5"], rigid=True)
 
     class Bad:
         irregularity = None

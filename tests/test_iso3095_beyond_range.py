@@ -127,7 +127,8 @@ def test_summary_echoes_the_rule():
     from app.post.results import SUMMARY_METADATA_KEYS, summarise
 
     meta = {"iso3095_beyond_range": "hold", "iso3095_rule_applied": True, "iso3095_level_db": 23.5,
-            "track_support_preset": "per_rail_seat", "centrifugal_correction_mpa": 1.6}
+            "track_support_preset": "per_rail_seat", "centrifugal_correction_mpa": 1.6,
+            "tangential_model": "fastsim"}
     s = summarise(_result(metadata=meta))
     for k in SUMMARY_METADATA_KEYS:
         assert s[k] == meta[k]

@@ -102,8 +102,11 @@ def test_journal_forces_from_the_suspension():
 def test_a_rigid_run_reports_a_real_axle_stress_and_a_flexible_run_its_quasi_static_factor():
     from coupled_support import simulation
 
+    # normal contact: the beam statics take the vertical contact and journal forces (the lateral
+    # creep forces' moments are not in app.post.quasi_static)
     common = ["speed_kmh=200", "excitation.type='harmonic'", "excitation.wavelength_m=0.2",
-              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.4", "run.length_m=1.2", "outputs.plots=false"]
+              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.4", "run.length_m=1.2", "outputs.plots=false",
+              "contact.tangential='none'"]
     rigid = simulation(common, rigid=True).run().summary()
     # the static reference is the beam-statics stress (about 39 MPa), not round-off of the rigid modes
     assert rigid["sigma_static_mpa"] == pytest.approx(39.13, rel=0.03)

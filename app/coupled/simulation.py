@@ -264,7 +264,7 @@ class Simulation:
         spin moment, the creepages) and the torsional shear stress at the section, tau = T r / J
         with the section torque from the free body of the outboard part
         (app.post.stresses.section_torque_n_m); None without."""
-        st = hist.contact_state
+        st = getattr(hist, "contact_state", None)  # an injected solver's history may not have it
         if st is None:
             return None
         model, c = self.wheelset, self.case
