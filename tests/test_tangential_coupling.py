@@ -92,10 +92,10 @@ def test_steady_spin_forces_are_equal_and_opposite_and_match_single_contact_fast
     is zero (free rolling) and each wheel's force equals the single-contact FASTSIM with the
     settled normal force and creepages: 1e-9 on the same grid (same arithmetic; only the
     creepage round trip), 1.5 % on the calculator's converged (40, 40) grid (the coupled run's
-    (12, 12) grid: FASTSIM's error with spin is first order in 1/n, measured 0.9 % here), and
-    Kalker's linear theory Fy = -G c^3 C23 phi within 10 % (at 6 % of saturation the
-    simplified theory is slightly nonlinear and its spin term differs from Kalker's by design,
-    app.contact.fastsim)."""
+    (12, 12) grid: FASTSIM's error with spin is first order in 1/n, measured 0.44 % here), and
+    Kalker's linear theory Fy = -G c^3 C23 phi within 2 % (L3 is calibrated to C23 at vanishing
+    creepage; at 6.6 % of saturation, |Fy| / mu N, the slip zone and the grid add the rest:
+    measured 0.38 %)."""
     from app.contact.fastsim import fastsim
     from app.contact.kalker import kalker_coefficients
 
@@ -123,7 +123,7 @@ def test_steady_spin_forces_are_equal_and_opposite_and_match_single_contact_fast
         assert st[k, 2] == pytest.approx(fine.fy_n, rel=1.5e-2)
         c = math.sqrt(a * b)
         linear = -G * c ** 3 * kalker_coefficients(a / b, nu).c23 * phi
-        assert st[k, 2] == pytest.approx(linear, rel=0.1)
+        assert st[k, 2] == pytest.approx(linear, rel=0.02)
 
 
 def test_rail_coupling_reproduces_the_track_models_static_lateral_and_torsional_flexibility():

@@ -206,7 +206,8 @@ class Simulation:
         if section is not None:
             S = np.asarray(section.stress_modes_pa)
             angles = np.asarray(section.angles_rad)
-            # + Omega^2 x the centrifugal static correction beyond the kept modes (constant: spin held)
+            # + Omega^2 x the centrifugal static correction beyond the kept modes (constant at the
+            # reference spin; a free spin perturbs Omega by ~1e-5)
             centrifugal = centrifugal_correction_pa(model, omega)
             qs_amp, qs_static = self._quasi_static_amplitude(system, section, t, qw, qw_static, F, q_static)
             if c.wheelset_model == "rigid":
