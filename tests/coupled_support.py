@@ -24,15 +24,26 @@ def track_model(params=None):
     return build_track(TrackParameters() if params is None else params)
 
 
+def case_track_model(case):
+    """The track model a run of ``case`` uses: the case's track parameters, with the rail's
+    lateral and torsion directions when tangential contact is on
+    (app.contact.tangential.track_parameters_for)."""
+    from app.contact.tangential import track_parameters_for
+
+    return track_model(track_parameters_for(case.track, case.tangential))
+
+
 def simulation(overrides=(), rigid=False, base=None):
     """A Simulation of the default case (or ``base`` dict) with ``--set`` style overrides,
-    reusing the shared models."""
+    reusing the shared models (the track with the directions the case's contact needs)."""
     from app.config.case import case_from_dict
     from app.coupled.simulation import Simulation
 
     case = case_from_dict(dict(base or {}), list(overrides) + (["wheelset.model=rigid"] if rigid else []))
     # the case's own track parameters (e.g. an override of track.f_max_hz), each built once
-    return Simulation(case, wheelset_model=wheelset_model(), track_models=[track_model(case.track)])
+    track = case_track_model(case)
+    tracks = [track] if case.symmetric else [track, track]
+    return Simulation(case, wheelset_model=wheelset_model(), track_models=tracks)
 
 
 def fourier_amplitude(t, x, f_hz):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coupled_support import simulation, track_model, wheelset_model
+from coupled_support import case_track_model, simulation, track_model, wheelset_model
 
 
 def _static(sim):
@@ -76,8 +76,10 @@ def test_rigid_switch_uses_the_six_rigid_modes_and_smooth_track_gives_only_sleep
 
 
 def test_wheel_flat_loses_contact_with_exactly_zero_force_and_finite_impact():
+    # the normal contact's loss of contact (the tangential wheel flat: tests/test_tangential_coupling.py)
     sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
-                      "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false"], rigid=True)
+                      "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false", "contact.tangential='none'"],
+                     rigid=True)
     res = sim.run()
     F = res.contact_force_n[:, 0]
     assert np.all(np.isfinite(F))
@@ -96,7 +98,8 @@ def test_solver_failure_reports_time_and_state_and_writes_nothing(tmp_path, monk
     from app import runs as rc
     from app.errors import SimulationError
 
-    sim = simulation(["speed_kmh=100", "run.run_in_m=0.5", "run.length_m=0.5"], rigid=True)
+    # 2e-5 s: the creep damping at 100 km/h allows h < 2.3e-5 s (rigid wheelset)
+    sim = simulation(["speed_kmh=100", "run.run_in_m=0.5", "run.length_m=0.5", "solver.time_step_s=2e-5"], rigid=True)
 
     class Bad:
         irregularity = None
@@ -155,10 +158,13 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
     ~30 N), so that the 1e-5 of the force range asserted is round-off, not solver slack."""
     common = ["speed_kmh=150", "excitation.type='harmonic'", "excitation.wavelength_m=0.1",
               "excitation.depth_pp_m=2e-5", "run.run_in_m=0.5", "run.length_m=1.0", "outputs.plots=false",
-              "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8"]
+              "solver.newton_relative_tolerance=1e-10", "solver.newton_absolute_tolerance=1e-8",
+              "solver.time_step_s=2.5e-5"]  # the creep damping at 150 km/h allows h < 2.8e-5 s
     one = simulation(common, rigid=False).run()
     sim2 = simulation(common + ["track.rails='two'"], rigid=False)
-    sim2.track_models = [track_model(), track_model()]
+    # with tangential contact too: each rail's lateral and torsion coordinates are positive
+    # towards its field side, so two mirrored rails are the doubled one exactly
+    sim2.track_models = [case_track_model(sim2.case)] * 2
     two = sim2.run()
     scale = np.ptp(one.contact_force_n[:, 0])
     assert np.max(np.abs(two.contact_force_n - one.contact_force_n)) < 1e-5 * scale
@@ -168,8 +174,10 @@ def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_m
 def test_a_flat_on_one_wheel_of_two_rails_loads_that_wheel_only_at_the_impact():
     sim = simulation(["speed_kmh=50", "excitation.type='wheelflat'", "excitation.flat_length_m=0.05",
                       "excitation.wheels=['left']", "track.rails='two'", "run.run_in_m=1.0", "run.length_m=3.0",
-                      "outputs.plots=false"], rigid=False)
-    sim.track_models = [track_model(), track_model()]
+                      "outputs.plots=false", "contact.tangential='none'"], rigid=False)
+    # normal contact: the asymmetric loss of contact (the two-rail tangential model is checked
+    # against the one-rail model above)
+    sim.track_models = [case_track_model(sim.case)] * 2
     res = sim.run()
     F = res.contact_force_n
     assert np.count_nonzero(F[:, 0] == 0.0) > 0
@@ -185,11 +193,13 @@ def test_summary_says_exactly_what_produced_it(tmp_path):
     from app.runs import run_case
     from app.config.case import case_from_dict
 
-    overrides = ["speed_kmh=120", "name='probe'", "excitation.type='harmonic'", "excitation.tuned_to='pinned_pinned'",
+    overrides = ["speed_kmh=120", "solver.time_step_s=2.5e-5", "name='probe'", "excitation.type='harmonic'",
+                 "excitation.tuned_to='pinned_pinned'",
                  "excitation.depth_pp_m=1e-5", "run.run_in_m=0.3", "run.length_m=0.4", "outputs.plots=false"]
     sim = simulation(overrides, rigid=True)
     summary = run_case(sim.case, tmp_path / "out", progress=False, wheelset_model=wheelset_model(),
-                       track_models=[track_model()], case_file="cases/x.toml", overrides=overrides)
+                       track_models=[case_track_model(sim.case)], case_file="cases/x.toml",
+                       overrides=overrides)
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s == json.loads(json.dumps(summary))
     for key in ("code_version", "created_utc", "case_file", "overrides", "case", "resolved", "run_key", "case_key"):

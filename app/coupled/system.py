@@ -33,7 +33,10 @@ only per-step Python work is one pre-step update of the moving contact rows and 
   the rail: the Lagrange multipliers give an arrow-shaped sparse Jacobian instead of the dense
   rank-one block a direct force coupling would create.
 * the spin perturbation (the rigid rotation about the axle) is held at zero: Omega is
-  prescribed, and without tangential contact forces nothing else restrains it.
+  prescribed, and without tangential contact forces nothing else restrains it. This assembly
+  (generalized-alpha) has normal contact only; the tangential (FASTSIM) contact with the free
+  spin is coupled in the force assembly (app.coupled.system_explicit), and a case asking for it
+  with generalized-alpha is refused (app.config.case).
 
 Signs: z up; displacements positive up; delta > 0 is compression.
 """
@@ -182,6 +185,24 @@ def rigid_field_coefficients(point_modes: dict, points: dict, n_rigid: int, fiel
     if resid > 1e-6:
         raise ValueError(f"rigid modes do not reproduce the rigid field (relative residual {resid:.2e})")
     return a
+
+
+def rigid_rotation_rows(wheelset) -> np.ndarray:
+    """(3, n) rigid rotation angles (rad about x, y, z, per unit modal coordinate) of the
+    wheelset: with A (6, n_rigid) the coefficients of the six unit rigid fields (translations
+    along x, y, z, rotations about x, y, z through the origin; ``rigid_field_coefficients``), a
+    rigid motion theta (6,) has q = A^T theta, so theta = A^-T q_rigid. Zero on the flexible
+    modes (their local rotations are not in the tangential contact's spin creepage)."""
+    pm, nr = wheelset.point_modes, wheelset.n_rigid
+    if nr != 6:
+        raise ValueError(f"the rigid rotation rows need the 6 rigid modes, the model has {nr}")
+    fields = [lambda u: np.array([1.0, 0.0, 0.0]), lambda u: np.array([0.0, 1.0, 0.0]),
+              lambda u: np.array([0.0, 0.0, 1.0]), lambda u: np.array([0.0, -u[2], u[1]]),
+              lambda u: np.array([u[2], 0.0, -u[0]]), lambda u: np.array([-u[1], u[0], 0.0])]
+    A = np.vstack([rigid_field_coefficients(pm, wheelset.points_m, nr, f) for f in fields])
+    out = np.zeros((3, wheelset.n_modes))
+    out[:, :nr] = np.linalg.inv(A.T)[3:]
+    return out
 
 
 def wheelset_operators(wheelset, omega_rad_per_s: float, suspension: SuspensionParameters, axle_load_n: float,
