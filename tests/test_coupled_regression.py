@@ -1,9 +1,9 @@
 """Golden-master regression of the coupled simulation (tight tolerance; not a validation).
 
 The reference case shortened to 1 m run-in + 2 m (harmonic 60 mm, 10 x ISO 3095, 300 km/h,
-flexible wheelset, default static correction), with the default scheme (RK44, 4e-5 s) and the
-default tangential contact (FASTSIM; regenerated for issue 12: before, generalized-alpha with
-normal contact only). The pinned numbers live in
+flexible wheelset, default static correction), with the default scheme and track (RK44,
+5.3e-5 s, track f_max 8 kHz, sub-sample peaks: issue 14) and the default tangential contact
+(FASTSIM with transient creep: issue 12; before, generalized-alpha with normal contact only). The pinned numbers live in
 tests/data/coupled_regression.json; regenerate them deliberately with
 ``python tests/test_coupled_regression.py --regenerate`` after a change that is meant to alter
 the results, and say why in the commit.
@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 DATA = Path(__file__).resolve().parent / "data" / "coupled_regression.json"
-# the defaults (RK44 at 4e-5 s, contact.tangential = "fastsim"); the normal-contact model is
+# the defaults (RK44 at 5.3e-5 s, contact.tangential = "fastsim", creep_relaxation = "first_order"); the normal-contact model is
 # pinned by tests/test_schemes.py (against converged generalized-alpha)
 OVERRIDES = ["run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false"]
 KEYS = ("k_q", "k_sigma", "q_max_n", "q_min_n", "sigma_max_mpa", "q_excitation_amplitude_n", "lateral_force_max_n",

@@ -173,13 +173,15 @@ def test_flat_cone_on_an_upright_rail_gives_no_tangential_force_on_a_smooth_run(
 def test_creep_forces_dissipate_and_the_free_spin_stays_bounded_under_a_wheel_flat():
     """A wheel flat (impacts, loss of contact, the axle's torsion modes and the free spin
     excited): at every recorded sample the creep power Fx xi + Fy eta + Mz phi (times V) is
-    <= 0 (FASTSIM's tractions oppose the slip; round-off allowance 1e-9 of |F| |creepage|),
+    <= 0 with the steady law (FASTSIM's tractions oppose the slip; round-off allowance 1e-9 of
+    |F| |creepage|; the relaxed forces of transient creep store energy in the lag, see
+    test_relaxed_creep_forces_follow_the_first_order_lag_of_fastsim),
     and the free spin's rate stays bounded: its largest excursion over the second half of the
     run is not above the first half's (no growth; the creep forces damp the spin). 1.6e-5 s:
     at 100 km/h the creep damping allows h < 1.86e-5 s."""
     sim = simulation(["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=100",
                       "solver.time_step_s=1.6e-5", "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false",
-                      "outputs.save_modal_coordinates=true"])
+                      "outputs.save_modal_coordinates=true", "contact.creep_relaxation='none'"])
     res = sim.run()
     P = (res.longitudinal_force_n * res.longitudinal_creepage + res.lateral_force_n * res.lateral_creepage
          + res.spin_moment_n_m * res.spin_creepage_per_m)
@@ -229,3 +231,78 @@ def test_tangential_switch_is_range_checked_and_generalized_alpha_refuses_fastsi
     assert case_from_dict({}, ["solver.scheme='generalized_alpha'", "contact.tangential='none'"]).tangential.tangential \
         == "none"
     assert case_from_dict({}).tangential.tangential == "fastsim"
+
+
+def _spin_rate(sim, res):
+    """The free spin perturbation's rate (rad/s) from the recorded rigid modal coordinates."""
+    from app.coupled.system import rigid_field_coefficients
+
+    model = sim.wheelset
+    nr = model.n_rigid
+    a = rigid_field_coefficients(model.point_modes, model.points_m, nr, lambda u: np.array([u[2], 0.0, -u[0]]))
+    return np.gradient(res.modal_coordinates[:, :nr] @ a / (a @ a), res.time_s)
+
+
+def test_relaxed_creep_forces_follow_the_first_order_lag_of_fastsim():
+    """Transient creep (default): the applied creep forces F obey (sigma / V) F' + F = F_ss with
+    sigma = 8 a0 / (3 pi) and F_ss the single-contact FASTSIM (app.contact.fastsim, an
+    independent path from the compiled kernel) on the recorded normal force and creepages.
+    The lag ODE is integrated here by the trapezoidal rule on the recorded samples from the
+    recorded F(0) and compared with the recorded F: the trapezoid's error is
+    (h V / sigma)^2 / 12 of the forced variation (h = 1e-5 s, 300 km/h: hV/sigma ~ 0.16, 0.2 %),
+    so 2 % of the largest |F| bounds it with margin; a wrong rate, sign or steady law would
+    show at O(1)."""
+    from app.contact.fastsim import fastsim
+    from app.contact.tangential import TangentialContact
+
+    sim = simulation(["run.run_in_m=0.3", "run.length_m=0.3", "outputs.plots=false", "solver.time_step_s=1e-5",
+                      "excitation.type='harmonic'", "excitation.wavelength_m=0.06", "excitation.iso3095_multiple=10"])
+    res = sim.run()
+    hertz, tang = sim.case.contact, sim.case.tangential
+    G, nu, V = hertz.shear_modulus_pa, hertz.poisson_ratio, sim.case.speed_m_per_s
+    a0 = hertz.semi_axes(0.5 * sim.case.vehicle.axle_load_n)[0]
+    rate = V / TangentialContact.relaxation_length_m(a0)
+    t = res.time_s
+    N = res.contact_force_n
+    applied = np.stack([res.longitudinal_force_n, res.lateral_force_n, res.spin_moment_n_m], axis=-1)
+    steady = np.zeros_like(applied)
+    for i in range(t.size):
+        for k in range(2):
+            a, b = hertz.semi_axes(N[i, k])
+            f = fastsim(a, b, N[i, k], res.longitudinal_creepage[i, k], res.lateral_creepage[i, k],
+                        res.spin_creepage_per_m[i, k], tang.friction_coefficient, G, nu, grid=tang.fastsim_grid)
+            steady[i, k] = (f.fx_n, f.fy_n, f.mz_n_m)
+    lagged = np.zeros_like(applied)
+    lagged[0] = applied[0]
+    for i in range(t.size - 1):
+        g = 0.5 * (t[i + 1] - t[i]) * rate
+        lagged[i + 1] = (lagged[i] * (1.0 - g) + g * (steady[i] + steady[i + 1])) / (1.0 + g)
+    for c in range(3):
+        scale = np.max(np.abs(applied[..., c]))
+        assert scale > 0.0
+        assert np.max(np.abs(lagged[..., c] - applied[..., c])) <= 0.02 * scale, c
+    # the lag is real: the applied forces differ from the steady law by more than the tolerance
+    assert np.max(np.abs(steady[..., 1] - applied[..., 1])) > 0.05 * np.max(np.abs(applied[..., 1]))
+
+
+def test_transient_creep_runs_the_wheel_flat_at_the_default_step_with_a_bounded_free_spin():
+    """The reason for transient creep: the steady law's creep damping needs h < 9.3e-6 s at
+    50 km/h; with the lag the step check allows the default step (its fastest rate is
+    max(V / sigma, sqrt(k / m)), speed-independent in the second term), and the run with
+    impacts and loss of contact stays finite with the free spin not growing (second half's
+    largest excursion not above the first half's)."""
+    from app.coupled.solver import check_explicit_step
+
+    over = ["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=50", "run.run_in_m=1.0",
+            "run.length_m=3.0", "outputs.plots=false", "outputs.save_modal_coordinates=true"]
+    steady = simulation(over + ["contact.creep_relaxation='none'"])
+    with pytest.raises(Exception, match="solver.time_step_s"):
+        check_explicit_step(steady.build(), steady.case.solver.scheme, steady.case.solver.time_step_s)
+    sim = simulation(over)
+    res = sim.run()
+    assert np.min(res.contact_force_n) == 0.0  # the impacts lift the wheel off
+    assert np.all(np.isfinite(res.contact_force_n)) and np.all(np.isfinite(res.lateral_force_n))
+    rate = _spin_rate(sim, res)
+    rate = rate - np.median(rate)
+    half = rate.size // 2
+    assert np.max(np.abs(rate[half:])) <= np.max(np.abs(rate[:half])) + 1e-12

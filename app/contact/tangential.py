@@ -9,6 +9,7 @@ of :class:`TangentialContact`:
     rail_inclination = 0.025          # rail cant i (-), [0, 1); 1:40
     rail_shear_centre_depth_m = 0.12  # depth of the rail's shear centre below the crown (m)
     fastsim_grid = [12, 12]           # FASTSIM grid of the coupled run (nx, ny), each in [2, 100]
+    creep_relaxation = "first_order"  # "first_order" (transient creep) | "none" (steady FASTSIM)
 
 With ``"fastsim"`` the explicit assembly (app.coupled.system_explicit, compiled kernel
 app.coupled.contact_kernels.tangential_contact_forces) carries, per wheel k with side
@@ -23,6 +24,32 @@ s_k = sign(y_k) (y along the axle, z up):
   opposite force at the contact point, which lies on the canted rail head (cant beta =
   atan(i)) a depth h = rail_shear_centre_depth_m above the rail's shear centre (the lateral and
   torsion rail modes of app.track.model are those of the shear-centre axis).
+
+**Transient creep** (``creep_relaxation = "first_order"``, default). FASTSIM is a steady law:
+applied instantaneously, a creep force is a damper c = f / V on the slip velocity (f the
+linear creep coefficient, N), which grows without bound as V falls and, on the light masses at
+the contact (the rail's local modes, the wheel's high modes), sets an explicit step ~ m V / f
+(RK44 at 50 km/h: h < 1e-5 s). A real contact cannot follow the slip instantly: the tractions
+build up while the material crosses the patch. The coupled run therefore applies the creep
+forces F = (F_x, F_y, M_z) through a first-order lag in rolled distance,
+
+    (sigma / V) dF/dt + F = F_FASTSIM(N, xi, eta, phi),
+
+with one relaxation length for the three components, that of the FASTSIM patch itself: under
+a uniform tangential surface displacement u the strip theory's tractions are u / L over the
+ellipse, k = pi a b / L, and the linear creep coefficient is f = 8 a^2 b / (3 L) (for L1, L2 of
+app.contact.kalker), so sigma = f / k = 8 a / (3 pi) = 0.85 a, independent of C_ii, taken at
+the static wheel load (constant: the lag stays defined at loss of contact). The linearised
+lag is a spring k = f / sigma in series with the damper c: its fastest rate is
+max(V / sigma, sqrt(k / m)), bounded at every speed (``_creep_rate`` in
+app.coupled.system_explicit). At an excitation wavelength lambda the lag is a phase
+atan(2 pi sigma / lambda) and a factor 1 / sqrt(1 + (2 pi sigma / lambda)^2) on the creep
+forces' response (60 mm corrugation, sigma ~ 5 mm at 60 kN: 0.5 rad, 0.88): the known drop of
+the creep coefficients at wavelengths short against the contact (Knothe & Gross-Thebing 1986,
+Vehicle System Dynamics 15), which the steady law misses.
+Kalker's transient rolling theory (Kalker 1990, *Three-dimensional elastic bodies in rolling
+contact*, ch. 5) gives steady state after a rolled distance of the order of the contact length
+too; ``"none"`` keeps the steady law (and its small steps at low speed).
 
 The shear-centre depth default is an estimate for UIC60 (60E1), 172 mm high: treating head
 (72 mm wide, ~50 mm deep) and foot (150 mm wide, ~12 mm thick) as the two flanges of a
@@ -39,6 +66,7 @@ from app.contact.geometry import DEFAULT_CONICITY, DEFAULT_RAIL_INCLINATION
 from app.contact.hertz import ContactParameterError
 
 TANGENTIAL_MODELS = ("fastsim", "none")
+CREEP_RELAXATION_MODELS = ("first_order", "none")
 
 #: FASTSIM grid of the coupled run: the force is evaluated at every stage of every step, so the
 #: grid is coarser than the single-contact default (40, 40). In the linear regime the grid error
@@ -59,9 +87,12 @@ class TangentialContact:
     rail_shear_centre_depth_m: depth of the rail's shear centre below the contact on the crown
         (m), in [0, 0.3].
     fastsim_grid: (nx, ny) FASTSIM grid of the coupled run, each an integer in [2, 100].
+    creep_relaxation: "first_order" (transient creep, module docstring) or "none" (the creep
+        forces follow FASTSIM's steady law instantaneously).
     """
 
     tangential: str = "fastsim"
+    creep_relaxation: str = "first_order"
     friction_coefficient: float = 0.3
     conicity: float = DEFAULT_CONICITY
     rail_inclination: float = DEFAULT_RAIL_INCLINATION
@@ -72,6 +103,9 @@ class TangentialContact:
         if self.tangential not in TANGENTIAL_MODELS:
             raise ContactParameterError(f"contact.tangential = {self.tangential!r}: must be one of "
                                         f"{list(TANGENTIAL_MODELS)}")
+        if self.creep_relaxation not in CREEP_RELAXATION_MODELS:
+            raise ContactParameterError(f"contact.creep_relaxation = {self.creep_relaxation!r}: must be one of "
+                                        f"{list(CREEP_RELAXATION_MODELS)}")
         _number("contact.friction_coefficient", self.friction_coefficient, 0.0, 1.0, low_open=True)
         _number("contact.conicity", self.conicity, 0.0, 1.0, high_open=True)
         _number("contact.rail_inclination", self.rail_inclination, 0.0, 1.0, high_open=True)
@@ -85,6 +119,17 @@ class TangentialContact:
     @property
     def enabled(self) -> bool:
         return self.tangential == "fastsim"
+
+    @property
+    def relaxed(self) -> bool:
+        """Transient creep on (``creep_relaxation = "first_order"``)."""
+        return self.creep_relaxation == "first_order"
+
+    @staticmethod
+    def relaxation_length_m(a_m: float) -> float:
+        """sigma = 8 a / (3 pi) (m): the relaxation length of the FASTSIM patch of semi-axis a (m)
+        in the rolling direction, sigma = f / k (module docstring)."""
+        return 8.0 * float(a_m) / (3.0 * math.pi)
 
     @property
     def contact_angle_rad(self) -> float:

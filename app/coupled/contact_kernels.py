@@ -181,7 +181,7 @@ CONTACT_STATE_COLUMNS = ("normal_force_n", "longitudinal_force_n", "lateral_forc
 
 @numba.njit(cache=True)
 def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotation_rows, rail_rows, wheel_track,
-                              side, geometry, r, c, hertz_constant, patch, grid, out, state):
+                              side, geometry, r, c, hertz_constant, patch, grid, out, state, relaxed, steady):
     """Generalised contact forces with the normal force along the contact normal and FASTSIM's
     tangential forces (app.contact.tangential, app.coupled.system_explicit).
 
@@ -195,8 +195,12 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
     conicity, contact angle, the contact's arm from the rail's shear centre (m, left-rail axes).
     r, c (2,): irregularity (m) and series flexibility (m/N); patch: (a1, b1, l1, l2, l3, mu):
     semi-axes per N^(1/3) (m N^-1/3), FASTSIM flexibilities per unit a (1/Pa), friction;
-    grid (2,): FASTSIM (nx, ny). ``state`` (2, 8) receives, per contact, N, Fx, Fy, Mz (forces
-    on the wheel in the contact frame, N and N m), xi, eta, phi (1/m) and the normal approach.
+    grid (2,): FASTSIM (nx, ny). ``steady`` (2, 3) receives FASTSIM's steady Fx, Fy, Mz per
+    contact; ``relaxed`` (2, 3) or an empty (0, 3) array: with transient creep the creep forces
+    applied (and written to ``state``) are these relaxed values, the ODE1 states of
+    app.coupled.system_explicit (tau dF/dt + F = F_steady), instead of the steady ones.
+    ``state`` (2, 8) receives, per contact, N, Fx, Fy, Mz (applied forces on the wheel in the
+    contact frame, N and N m), xi, eta, phi (1/m) and the normal approach.
 
     Per contact k (s = side[k], n = (0, -s sd, cd), t_x = (1, 0, 0), t_y = (0, cd, s sd)):
         rail displacement  d_r = (0, s (v - r_z theta), w + r_y theta)   (v, theta, w rail rows . q)
@@ -266,6 +270,13 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
             p_centre = 2.0 * N / (math.pi * a * b)
             fx, fy, mz, _ = _fastsim_march(a, b, grid[0], grid[1], xi / L1, -phi / L3, eta / L2, phi / L3,
                                            mu * p_centre, False, 1.0)
+        steady[k, 0] = fx
+        steady[k, 1] = fy
+        steady[k, 2] = mz
+        if relaxed.shape[0] == 2:
+            fx = relaxed[k, 0]
+            fy = relaxed[k, 1]
+            mz = relaxed[k, 2]
         state[k, 0] = N
         state[k, 1] = fx
         state[k, 2] = fy

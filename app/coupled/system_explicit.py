@@ -40,7 +40,7 @@ import exudyn as exu
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-from exudyn.itemInterface import ObjectGenericODE2
+from exudyn.itemInterface import NodeGenericODE1, ObjectGenericODE1, ObjectGenericODE2
 
 from app.config.parameters import IntegratorSettings, SuspensionParameters
 from app.contact.series import SeriesHertzContacts
@@ -112,6 +112,9 @@ class ExplicitCoupledSystem:
     static_contact_state: np.ndarray | None = None
     #: steady spin perturbation rate of free rolling at the settled state (rad/s)
     steady_spin_rate_rad_per_s: float = 0.0
+    #: transient creep: the ODE1 node of the relaxed creep forces [Fx, Fy, Mz] x 2 contacts
+    #: (-1: steady creep, the forces follow FASTSIM instantaneously)
+    relaxation_node: int = -1
 
     @property
     def n_wheel(self) -> int:
@@ -231,12 +234,19 @@ class ExplicitCoupledSystem:
         return self._omega_max
 
     def _creep_rate(self) -> float:
-        """Largest decay rate (1/s) of the linearised creep damping, the largest eigenvalue of
-        M^-1 sum_k (c_x g_x g_x^T + c_y g_y g_y^T) with g the generalised directions of the
+        """The fastest rate (1/s) the linearised creep forces add, to be resolved by an explicit
+        step like a frequency (RK44's real-axis bound 2.78 is close to its imaginary-axis bound).
+
+        Steady creep: the creep damping's largest decay rate, the largest eigenvalue lambda_c
+        of M^-1 sum_k (c_x g_x g_x^T + c_y g_y g_y^T) with g the generalised directions of the
         longitudinal and lateral creep force at each contact (wheel rows and rail rows at x_0)
         and c = G a b C_ii / V the linear creep coefficients (N s/m, Kalker) at twice the static
-        wheel load: an explicit step must resolve it like a frequency (RK44's real-axis bound
-        2.78 is close to its imaginary-axis bound)."""
+        wheel load: lambda_c grows like 1 / V.
+
+        Transient creep (tau F' + F = c v, tau = sigma / V: a spring k = c / tau = f / sigma in
+        series with the damper c): the roots of m tau s^2 + m s + c = 0 per direction have
+        |s| <= max(1 / tau, sqrt(c / (m tau))) = max(V / sigma, sqrt(lambda_c / tau)), the
+        second independent of V (the contact's tangential stiffness on the light masses)."""
         d = self.tangential
         rows = self._rows_at(self.x0_m)
         minv = np.zeros(self.n_coordinates)
@@ -261,7 +271,11 @@ class ExplicitCoupledSystem:
                     ry * t_vec[2] - s * rz * t_vec[1])
                 cols.append(np.sqrt(coef) * g)
         Gm = np.column_stack(cols)
-        return float(np.linalg.eigvalsh(Gm.T @ (minv[:, None] * Gm)).max())
+        lam = float(np.linalg.eigvalsh(Gm.T @ (minv[:, None] * Gm)).max())
+        if not d["relaxation"]:
+            return lam
+        tau = d["relaxation_time_s"]
+        return max(1.0 / tau, float(np.sqrt(lam / tau)))
 
     def _positions_of(self, node) -> np.ndarray:
         return self.tangential["positions"][node]
@@ -344,12 +358,13 @@ class ExplicitCoupledSystem:
         q = np.asarray(state, float).copy()
         out = np.zeros(N)
         st = np.zeros((2, 8))
+        steady = np.zeros((2, 3))
         wt = np.asarray(self.wheel_track, np.int64)
         # residual reference: the contacts' generalised force (the wheel load vector also holds
         # the large centrifugal modal force Omega^2 Phi^T c, which would make the test loose)
         ref = max(float(np.linalg.norm(tangential_contact_forces(
             q, zero, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"], rows, wt, d["side"],
-            d["geometry"], r, c, CH, d["patch"], d["grid"], out, st))), 1.0)
+            d["geometry"], r, c, CH, d["patch"], d["grid"], out, st, _STEADY, steady))), 1.0)
         # the normal contacts' generalised directions g_k (d e_n / dq) and J0^-1 g_k (Woodbury)
         G = np.zeros((N, 2))
         for k in range(2):
@@ -370,7 +385,7 @@ class ExplicitCoupledSystem:
             for it in range(max_iterations):
                 f_c = tangential_contact_forces(q, qd, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"],
                                                 rows, wt, d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"],
-                                                out, st).copy()
+                                                out, st, _STEADY, steady).copy()
                 res = f_ext + f_c - K @ q
                 res -= spin * (spin @ res)
                 if np.linalg.norm(res) < tolerance * ref:
@@ -396,7 +411,8 @@ class ExplicitCoupledSystem:
         def net_fx(w):
             qd[:nw] = w * a_spin
             tangential_contact_forces(q, qd, nw, d["wheel_rows"], d["convective_rows"], d["rotation_rows"], rows, wt,
-                                      d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"], out, st)
+                                      d["side"], d["geometry"], r, c, CH, d["patch"], d["grid"], out, st, _STEADY,
+                                      steady)
             return st[0, 1] + st[1, 1]
 
         def settle_spin():
@@ -427,6 +443,10 @@ class ExplicitCoupledSystem:
             sd_.SetODE2Coordinates_t(qd.tolist(), configuration=config)
         self.static_contact_state = st.copy()
         self.steady_spin_rate_rad_per_s = float(w1)
+        if self.relaxation_node >= 0:  # the relaxed creep forces start at their steady values
+            f0 = st[:, 1:4].ravel().tolist()
+            for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+                sd_.SetODE1Coordinates(f0, configuration=config)
 
     # ----------------------------------------------------------------- state access
     def set_wheel_load(self, force_modal: np.ndarray) -> None:
@@ -455,8 +475,20 @@ class ExplicitCoupledSystem:
         tangential_contact_forces(np.asarray(q, float), np.asarray(qd, float), self.n_wheel, d["wheel_rows"],
                                   d["convective_rows"], d["rotation_rows"], rows, np.asarray(self.wheel_track),
                                   d["side"], d["geometry"], r, c, float(self.contacts.hertz_constant_n_per_m1_5),
-                                  d["patch"], d["grid"], np.zeros(self.n_coordinates), st)
+                                  d["patch"], d["grid"], np.zeros(self.n_coordinates), st, self.relaxed_creep_forces(),
+                                  np.zeros((2, 3)))
         return st
+
+    def relaxed_creep_forces(self) -> np.ndarray:
+        """(2, 3) the relaxed creep forces [Fx, Fy, Mz] per contact of the current state (the ODE1
+        coordinates), or an empty (0, 3) array with steady creep."""
+        if self.relaxation_node < 0:
+            return _STEADY
+        return np.asarray(self.mbs.systemData.GetODE1Coordinates(), float).reshape(2, 3)
+
+
+#: the relaxed-force argument of the kernel that selects the steady law
+_STEADY = np.zeros((0, 3))
 
 
 def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
@@ -477,18 +509,59 @@ def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: li
     current = mbs.systemData.GetODE2Coordinates
     current_t = mbs.systemData.GetODE2Coordinates_t
     check = {"left": 4}
+    steady = np.zeros((2, 3))
+    if not d["relaxation"]:
+        def contact_force(mbs_, t, item, q, q_t):
+            rows, r, c = state(t)
+            counters["force_calls"] += 1
+            qs = current()
+            vs = current_t()
+            if check["left"]:
+                check["left"] -= 1
+                if not (np.array_equal(qs, np.asarray(q, float)) and np.array_equal(vs, np.asarray(q_t, float))):
+                    raise AssertionError("current ODE2 coordinates or velocities differ from the user function's q, q_t")
+            return tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st,
+                                             _STEADY, steady)
 
-    def contact_force(mbs_, t, item, q, q_t):
+        return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
+
+    # transient creep: the ODE2 force applies the relaxed forces (ODE1 coordinates F), the ODE1
+    # right-hand side is dF/dt = (F_steady - F) / tau; both need the kernel at the same stage
+    # state, evaluated once: the first of the two calls of a stage computes it, the second finds
+    # the same (t, q, q', F) in the cache (Exudyn's call order within a stage is not assumed)
+    current_1 = mbs.systemData.GetODE1Coordinates
+    rate = 1.0 / d["relaxation_time_s"]
+    cache = {"t": None, "q": None, "v": None, "f": None}
+
+    def evaluate(t):
+        qs, vs, fs = current(), current_t(), current_1()
+        if (cache["t"] == t and np.array_equal(qs, cache["q"]) and np.array_equal(vs, cache["v"])
+                and np.array_equal(fs, cache["f"])):
+            return
         rows, r, c = state(t)
         counters["force_calls"] += 1
-        qs = current()
-        vs = current_t()
+        tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st,
+                                  np.asarray(fs, float).reshape(2, 3), steady)
+        cache["t"], cache["q"], cache["v"], cache["f"] = t, qs.copy(), vs.copy(), fs.copy()
+
+    def contact_force(mbs_, t, item, q, q_t):
         if check["left"]:
             check["left"] -= 1
-            if not (np.array_equal(qs, np.asarray(q, float)) and np.array_equal(vs, np.asarray(q_t, float))):
+            if not (np.array_equal(current(), np.asarray(q, float))
+                    and np.array_equal(current_t(), np.asarray(q_t, float))):
                 raise AssertionError("current ODE2 coordinates or velocities differ from the user function's q, q_t")
-        return tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st)
+        evaluate(t)
+        return out
 
+    def relaxation_rate(mbs_, t, item, f):
+        if check["left"] and not np.array_equal(current_1(), np.asarray(f, float)):
+            raise AssertionError("current ODE1 coordinates differ from the user function's coordinates")
+        evaluate(t)
+        return rate * (steady.ravel() - np.asarray(f, float))
+
+    system.relaxation_node = int(mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * 6, initialCoordinates=[0.0] * 6,
+                                                             numberOfODE1Coordinates=6)))
+    mbs.AddObject(ObjectGenericODE1(nodeNumbers=[system.relaxation_node], rhsUserFunction=relaxation_rate))
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
 
 
@@ -499,7 +572,8 @@ def _tangential_data(wheelset, tangential, hertz, omega: float, speed: float, re
     the geometry (V, Omega, gamma, cos delta, sin delta, r_y, r_z), the patch constants
     (a, b per N^(1/3); L1, L2, L3 per unit a; mu; app.contact.fastsim, app.contact.kalker) and
     the linear creep coefficients G a b C_11 / V, G a b C_22 / V (N s/m) at twice the wheel load
-    (for the step check)."""
+    (for the step check) and, with transient creep, the relaxation length sigma (m) and time
+    sigma / V (s)."""
     from app.contact.fastsim import _cached_coefficients
     from app.contact.kalker import fastsim_flexibilities
 
@@ -520,9 +594,13 @@ def _tangential_data(wheelset, tangential, hertz, omega: float, speed: float, re
     patch = np.array([a1, b1, l1 / a1, l2 / a1, l3 / a1, float(tangential.friction_coefficient)])
     ab = a1 * b1 * (2.0 * wheel_load_n) ** (2.0 / 3.0)
     creep = (G * ab * coef.c11 / speed, G * ab * coef.c22 / speed)
+    # transient creep: relaxation length sigma = f / k = 8 a / (3 pi) of the FASTSIM patch at the
+    # static wheel load (app.contact.tangential), relaxation time tau = sigma / V
+    sigma = tangential.relaxation_length_m(a1 * float(wheel_load_n) ** (1.0 / 3.0))
     return {"wheel_rows": np.ascontiguousarray(X), "convective_rows": np.ascontiguousarray(Y),
             "rotation_rows": np.ascontiguousarray(R), "side": side, "geometry": geometry, "patch": patch,
             "grid": np.array(tangential.fastsim_grid, np.int64), "creep_coefficients": creep,
+            "relaxation": tangential.relaxed, "relaxation_length_m": sigma, "relaxation_time_s": sigma / speed,
             "model": tangential}
 
 
