@@ -4,8 +4,9 @@
 
 Runs the reference case (cases/harmonic_60mm.toml = cases/default.toml) and the wheel flat
 (cases/wheelflat_50mm.toml) with ``contact.tangential = "none"`` and ``"fastsim"`` in one process,
-interleaved (the machine is shared: ratios within one process are what is comparable), plus the
-reference case with a 2 x 2 FASTSIM grid, whose time against the 12 x 12 default bounds the cost
+interleaved (the machine is shared: ratios within one process are what is comparable), with
+transient creep (the default) and with the steady law (``contact.creep_relaxation = "none"``, at
+the smaller step it needs), plus the reference case with a 2 x 2 FASTSIM grid, whose time against the 12 x 12 default bounds the cost
 of the FASTSIM evaluation itself. The shared test models (tests/coupled_support.py) are used, so
 the numbers are those of the default models. Prints one JSON line per run.
 """
@@ -26,7 +27,7 @@ def run(case_file: str, overrides: list) -> dict:
     from app.coupled.simulation import Simulation
 
     case = load_case(ROOT / case_file, overrides + ["outputs.plots=false"])
-    track = cs.track_model(case.tangential.enabled)
+    track = cs.case_track_model(case)
     sim = Simulation(case, wheelset_model=cs.wheelset_model(), track_models=[track] if case.symmetric else [track] * 2)
     res = sim.run()
     s = res.summary()
@@ -37,6 +38,11 @@ def run(case_file: str, overrides: list) -> dict:
             "build_s": res.metadata["timings_s"]["build_s"]}
 
 
+#: the step the steady creep law (contact.creep_relaxation = "none") needs per case (its creep
+#: damping's rate grows like 1 / V; the step check's bound less a margin)
+STEADY_CREEP_STEP_S = {"cases/harmonic_60mm.toml": 3.8e-5, "cases/wheelflat_50mm.toml": 8e-6}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=1)
@@ -44,7 +50,11 @@ def main() -> None:
     args = ap.parse_args()
     for _ in range(args.repeat):
         for case in args.cases:
-            for extra in (["contact.tangential='none'"], ["contact.tangential='fastsim'"]):
+            steady_step = STEADY_CREEP_STEP_S.get(case)
+            variants = [["contact.tangential='none'"], ["contact.tangential='fastsim'"]]
+            if steady_step is not None:
+                variants.append(["contact.creep_relaxation='none'", f"solver.time_step_s={steady_step}"])
+            for extra in variants:
                 print(json.dumps(run(case, extra)), flush=True)
         if "cases/harmonic_60mm.toml" in args.cases:
             print(json.dumps(run("cases/harmonic_60mm.toml", ["contact.fastsim_grid=[2, 2]"])), flush=True)
