@@ -176,7 +176,7 @@ def test_default_run_matches_converged_generalized_alpha_on_the_wheel_flat():
     one revolution, 2.89 m, so an impact is analysed): measured -0.075 % on k_Q and Q_max,
     -0.054 % on k_sigma; 0.5 % is the target."""
     flat = ["excitation.type='wheelflat'", "excitation.flat_length_m=0.05", "speed_kmh=50",
-            "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false"]
+            "run.run_in_m=1.0", "run.length_m=3.0", "outputs.plots=false", "contact.tangential='none'"]
     ref = _converged([], flat)
     rk = _factors(["solver.scheme=rk44"], flat)
     assert np.all(np.abs(rk / ref - 1.0) < 5e-3), (rk, ref)

@@ -306,3 +306,28 @@ def test_transient_creep_runs_the_wheel_flat_at_the_default_step_with_a_bounded_
     rate = rate - np.median(rate)
     half = rate.size // 2
     assert np.max(np.abs(rate[half:])) <= np.max(np.abs(rate[:half])) + 1e-12
+
+
+def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
+    """A rigid rotation of the wheelset about its axle leaves a body of revolution where it was:
+    adding a spin angle (0.1 rad, ~50x the free-rolling drift over a 52 m run) to the settled
+    state must not change the normal force, the creepages or the creep forces (before the
+    spin direction was projected out of the convective rows it gave a vertical velocity
+    Omega R theta and drifting creepages: a lateral creepage change ~2e-3 here)."""
+    sim, system, forces = _settled()
+    mbs = system.mbs
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(), float)
+    qd = np.asarray(mbs.systemData.GetODE2Coordinates_t(), float)
+    ops = system.operators
+    a = np.zeros(q.size)
+    a[:len(ops.spin_coefficients)] = ops.spin_coefficients
+    a /= np.linalg.norm(a)
+    R = system.tangential["rotation_rows"]
+    theta = 0.1
+    turned = q + theta / float(R[1] @ a[:system.n_wheel]) * a
+    ref = system.contact_state(q, qd, 0.0)
+    got = system.contact_state(turned, qd, 0.0)
+    # forces against 1e-9 of the normal force, creepages against 1e-9 of the spin creepage
+    # (the largest creepage, sin(delta) / R0): the same arithmetic on rows of that size
+    assert np.max(np.abs(got[:, :4] - ref[:, :4])) < 1e-9 * np.max(ref[:, 0])
+    assert np.max(np.abs(got[:, 4:7] - ref[:, 4:7])) < 1e-9 * np.max(np.abs(ref[:, 6]))

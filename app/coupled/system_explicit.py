@@ -566,7 +566,7 @@ def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: li
 
 
 def _tangential_data(wheelset, tangential, hertz, omega: float, speed: float, reduction: np.ndarray,
-                     wheel_load_n: float) -> dict:
+                     wheel_load_n: float, spin_coefficients: np.ndarray) -> dict:
     """Constant data of the tangential kernel: the wheel's displacement, convective (Omega
     d/dtheta) and rigid rotation rows at the contacts (reduced by P), the sides s_k = sign(y_k),
     the geometry (V, Omega, gamma, cos delta, sin delta, r_y, r_z), the patch constants
@@ -585,6 +585,18 @@ def _tangential_data(wheelset, tangential, hertz, omega: float, speed: float, re
     if not np.all(np.abs(side) == 1.0):
         raise ValueError("contact points must lie off the wheelset's mid-plane (y != 0)")
     delta = tangential.contact_angle_rad
+    # The spin angle is a cyclic coordinate: a rigid rotation of the wheelset about its axle
+    # leaves the spatial configuration of a body of revolution unchanged, so the material at
+    # the contact keeps the reference velocity; only the spin *rate* enters the creepages
+    # (through X q' and the rotation rows). The convective row of the spin direction,
+    # Omega d/dtheta (e_y x x) = Omega R e_z at the tread, is the linearisation of a finite angle
+    # and would turn the free-rolling spin angle, which grows like t, into a vertical velocity
+    # Omega R theta and drifting creepages (measured before this projection: the mean lateral
+    # creepage drifting linearly over the 52 m reference run, k_sigma rising with the run
+    # length): it is projected out, Y <- Y (I - a a^T) with a the unit spin direction.
+    spin = P.T @ np.concatenate([np.asarray(spin_coefficients, float), np.zeros(P.shape[0] - len(spin_coefficients))])
+    spin /= np.linalg.norm(spin)
+    Y = Y - np.einsum("kmi,i,j->kmj", Y, spin, spin)
     ry, rz = tangential.rail_contact_arm_m(hertz.rail_head_transverse_radius_m)
     geometry = np.array([speed, omega, float(tangential.conicity), np.cos(delta), np.sin(delta), ry, rz])
     a1, b1 = (float(v) for v in hertz.semi_axes(1.0))
@@ -726,7 +738,8 @@ def build_explicit_system(
         speed_m_per_s=speed_m_per_s, x0_m=x0_m, omega_rad_per_s=omega, contacts=contacts, operators=ops,
         reduction=P, wheel_rows=np.ascontiguousarray(X @ P), row_functions=row_functions, n_coordinates=N)
     if with_tangential:
-        system.tangential = _tangential_data(wheelset, tangential, hertz, omega, speed_m_per_s, P, 0.5 * axle_load_n)
+        system.tangential = _tangential_data(wheelset, tangential, hertz, omega, speed_m_per_s, P, 0.5 * axle_load_n,
+                                              ops.spin_coefficients)
         system.tangential["positions"] = {node: pos_of_node for node, pos_of_node in _node_positions(
             track_groups, positions)}
     system.set_time_grid(integrator.time_step_s)
