@@ -2,7 +2,8 @@
 take the material-point analysis from the result, which computes it once).
 
 - plot_force_vs_distance: contact force per wheel vs travelled distance, the irregularity on a
-  second axis (scaled to the force axis range, as in the method's figures).
+  second axis (scaled to the force axis range, as in the method's figures); with tangential
+  contact a panel below with the lateral and longitudinal creep forces.
 - plot_stress_vs_angle: material-point sigma_yy vs wheelset rotation angle (worst point by default).
 - plot_spectra: one-sided amplitude spectra of the contact force and the material-point stress,
   with resonance frequencies marked by labelled vertical lines.
@@ -74,16 +75,33 @@ def save_figure(fig, path, dpi: int = 120) -> Path:
 
 
 def plot_force_vs_distance(result, path, wheels=None, title: str | None = None) -> Path:
+    """The contact force per wheel against travelled distance with the irregularity; with
+    tangential contact (the result holds creep-force histories) a second panel below shows the
+    lateral and longitudinal creep forces per wheel (contact frame, on the wheel)."""
     res = result
     names = list(res.wheel_names) if wheels is None else list(wheels)
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    creep = getattr(res, "lateral_force_n", None) is not None
+    if creep:
+        fig, (ax, axc) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, height_ratios=(2, 1))
+    else:
+        fig, ax = plt.subplots(figsize=(9, 4.5))
     x = res.travelled_distance_m
     for name in names:
         i = res.wheel_names.index(name)
         ax.plot(*envelope(x, res.contact_force_n[:, i] / 1e3), lw=0.8, label=f"Q {name}")
     ax.axhline(float(np.mean(res.q_static_n)) / 1e3, color="k", lw=0.6, ls=":", label="static")
-    ax.set_xlabel("travelled distance (m)")
-    ax.set_ylabel("vertical contact force (kN)")
+    if creep:
+        for name in names:
+            i = res.wheel_names.index(name)
+            axc.plot(*envelope(x, res.lateral_force_n[:, i] / 1e3), lw=0.8, label=f"F_y {name}")
+            axc.plot(*envelope(x, res.longitudinal_force_n[:, i] / 1e3), lw=0.8, label=f"F_x {name}")
+        axc.set_ylabel("creep force (kN)")
+        axc.set_xlabel("travelled distance (m)")
+        axc.legend(loc="upper right", fontsize=8, ncol=2)
+        axc.grid(alpha=0.3)
+    else:
+        ax.set_xlabel("travelled distance (m)")
+    ax.set_ylabel("normal contact force (kN)" if creep else "vertical contact force (kN)")
     ax2 = ax.twinx()
     i0 = res.wheel_names.index(names[0])
     ax2.plot(*envelope(x, res.irregularity_m[:, i0] * 1e6), color="0.5", lw=0.6, alpha=0.7, label=f"irregularity {names[0]}")
