@@ -311,12 +311,7 @@ def _add_constraints(mbs, wheel_node, contact_node, pm, share_index, track_group
     m_wheel = mbs.AddMarker(MarkerNodeCoordinates(nodeNumber=wheel_node))
     m_contact = mbs.AddMarker(MarkerNodeCoordinates(nodeNumber=contact_node))
     X_wheel = np.vstack([np.asarray(pm[f"contact_{s}"], float)[2] for s in WHEELS])
-    X_c = np.zeros((2, nc))
-    for k in range(2):
-        X_c[k, k] = 1.0
-        for i, (j, g) in enumerate(share_index):
-            if j == wheel_track[k]:
-                X_c[k, 2 + i] = 1.0
+    X_c = contact_share_rows(wheel_track, share_index)
     mbs.AddObject(ObjectConnectorCoordinateVector(markerNumbers=[m_wheel, m_contact],
                                                   scalingMarker0=X_wheel, scalingMarker1=X_c))
     rail_constraints = add_rail_share_constraints(mbs, m_contact, nc, share_index, track_groups, tracks, x0_m % L)
@@ -335,6 +330,18 @@ def track_forms(tracks: Sequence, symmetric: bool):
     if len(forms) != (1 if symmetric else 2):
         raise ValueError("symmetric=True takes exactly one track model, symmetric=False two (left, right)")
     return forms, ((0, 0) if symmetric else (0, 1))
+
+
+def contact_share_rows(wheel_track, share_index) -> np.ndarray:
+    """X_c (2, 2 + n_shares): the contact node's rows of the constraint w_k = e_k + sum_g S_{j(k),g}
+    (the approach e_k plus the rail shares of the groups of wheel k's track j(k))."""
+    X_c = np.zeros((2, 2 + len(share_index)))
+    for k in range(2):
+        X_c[k, k] = 1.0
+        for i, (j, g) in enumerate(share_index):
+            if j == wheel_track[k]:
+                X_c[k, 2 + i] = 1.0
+    return X_c
 
 
 def series_contacts(tracks, wheel_track, hertz_constant_n_per_m15: float, irregularities: Callable,

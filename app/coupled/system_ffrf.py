@@ -55,7 +55,7 @@ from exudyn.rigidBodyUtilities import RotXYZ2RotationMatrix
 from app.config.parameters import IntegratorSettings, SuspensionParameters
 from app.contact.series import SeriesHertzContacts
 from app.coupled.system import WHEELS, _add_hertz_object, _add_linear_object, _add_track_groups, _new_node, \
-    add_rail_share_constraints, series_contacts, track_forms
+    add_rail_share_constraints, contact_share_rows, series_contacts, track_forms
 from fe_import import exudyn_body as eb
 from fe_import.ffrf_body import REFERENCE_ROTATION_RXYZ, pair_rotation, pair_rotation_rate
 
@@ -163,12 +163,7 @@ def _add_kinematic_constraints(mbs, system_rows, frame_node, modal_node, kin_nod
     # contact: w_k = e_k + sum_g S_{track(k),g}
     X_w = np.zeros((2, N_KIN))
     X_w[:, K_W] = np.eye(2)
-    X_c = np.zeros((2, nc))
-    for k in range(2):
-        X_c[k, k] = 1.0
-        for i, (j, g) in enumerate(share_index):
-            if j == wheel_track[k]:
-                X_c[k, 2 + i] = 1.0
+    X_c = contact_share_rows(wheel_track, share_index)
     mbs.AddObject(ObjectConnectorCoordinateVector(
         markerNumbers=[m_kin, mbs.AddMarker(MarkerNodeCoordinates(nodeNumber=contact_node))],
         scalingMarker0=X_w, scalingMarker1=X_c))
