@@ -110,7 +110,10 @@ def test_steady_spin_forces_are_equal_and_opposite_and_match_single_contact_fast
     assert abs(system.steady_spin_rate_rad_per_s) < 1e-4 * V / R0  # a small correction of Omega
     for k in range(2):
         assert st[k, 6] == pytest.approx(-side[k] * math.sin(delta) * spin / V, rel=1e-12)  # phi (1/m)
-    assert abs(st[0, 2] + st[1, 2]) < 1e-9 * abs(st[0, 2])          # net lateral force
+    # net lateral force: the mirror holds to the symmetry of the mode shapes, which the
+    # eigen-solver delivers to its tolerance (1e-10 relative), amplified through the settle's
+    # compliance chain (contact against modal flexibility, ~10-100): 1e-7 bounds it
+    assert abs(st[0, 2] + st[1, 2]) < 1e-7 * abs(st[0, 2])
     assert abs(st[0, 1] + st[1, 1]) < 1e-6 * abs(st[0, 2])          # net longitudinal force (settle tolerance)
     assert abs(st[0, 2]) > 500.0                                     # a real spin force (~1.2 kN)
     G, nu = hertz.shear_modulus_pa, hertz.poisson_ratio
@@ -132,8 +135,10 @@ def test_rail_coupling_reproduces_the_track_models_static_lateral_and_torsional_
     modes' own-load flexibility, which the creepage does not need), must equal the track
     model's own static point response (TrackModel.static_deflection: full rows, exact static
     flexibility at any f_max) to the lateral force s F_y and the moment about the shear centre.
-    1e-8: two linear solves of the same well-conditioned static problem (pads 100 MN/m against
-    the rail's bending) and the settle's 1e-10 residual."""
+    1e-6: the coupling rows carry the residual-flexibility correction rho = g - B phi, which
+    cancels by a factor ~3e6 (app.coupled.contact_kernels.CompiledRailRow), so their round-off
+    is ~eps x 3e6 x sqrt(n) ~ 2e-8 on any BLAS; a wrong row or arm would be off by the truncated
+    modes' share of the flexibility (percent)."""
     sim, system, forces = _settled()
     d = system.tangential
     st = system.static_contact_state
@@ -151,8 +156,8 @@ def test_rail_coupling_reproduces_the_track_models_static_lateral_and_torsional_
     v = rows[1] @ q + track.track.load_point_flexibility(x, "lateral")[0] * lateral_load
     theta = rows[2] @ q + track.track.load_point_flexibility(x, "torsion")[0] * moment
     # both wheels load the one (doubled) rail with the same mirrored force: the one-rail response
-    assert v == pytest.approx(track.track.static_deflection(x, lateral_load, "lateral"), rel=1e-8)
-    assert theta == pytest.approx(track.track.static_deflection(x, moment, "torsion"), rel=1e-8)
+    assert v == pytest.approx(track.track.static_deflection(x, lateral_load, "lateral"), rel=1e-6)
+    assert theta == pytest.approx(track.track.static_deflection(x, moment, "torsion"), rel=1e-6)
     assert abs(v) > 1e-6  # the rail does deflect (~10 um under ~1.2 kN on 100 MN/m pads)
 
 
@@ -313,7 +318,9 @@ def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
     adding a spin angle (0.1 rad, ~50x the free-rolling drift over a 52 m run) to the settled
     state must not change the normal force, the creepages or the creep forces (before the
     spin direction was projected out of the convective rows it gave a vertical velocity
-    Omega R theta and drifting creepages: a lateral creepage change ~2e-3 here)."""
+    Omega R theta and drifting creepages: a lateral creepage change ~2e-3 here). The bounds
+    are set by the method, not round-off: the projected row leaves Y a ~ 1e-15 (a velocity of
+    1e-16 m/s per unit angle), orders below 1e-9 of N and of the spin creepage."""
     sim, system, forces = _settled()
     mbs = system.mbs
     q = np.asarray(mbs.systemData.GetODE2Coordinates(), float)
