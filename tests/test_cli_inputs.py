@@ -37,6 +37,8 @@ def _refused(capsys, argv, *needles):
     ("wheelset.n_modes=100000", ["wheelset.n_modes = 100000", "[6, 1000]"]),
     ("contact.wheel_rolling_radius_m=0.45", ["contact.wheel_rolling_radius_m = 0.45", "wheel_radius_m = 0.46"]),
     ("solver.max_steps=1000", ["solver.max_steps = 1000"]),
+    ("contact.creep_relaxation='lagged'", ["contact.creep_relaxation = 'lagged'", "first_order"]),
+    ("contact.tangential='kalker'", ["contact.tangential = 'kalker'", "fastsim"]),
 ])
 def test_run_refuses_bad_settings_in_one_line(capsys, tmp_path, setting, needles):
     out = tmp_path / "out"
