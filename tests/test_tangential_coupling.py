@@ -142,7 +142,7 @@ def test_rail_coupling_reproduces_the_track_models_static_lateral_and_torsional_
     sim, system, forces = _settled()
     d = system.tangential
     st = system.static_contact_state
-    q = np.asarray(system.mbs.systemData.GetODE2Coordinates())
+    q = np.asarray(system.mbs.systemData.GetODE2Coordinates())[:system.n_coordinates]
     rows = system._rows_at(system.x0_m)
     track = system.tracks[0]
     cd, sd, ry, rz = d["geometry"][3], d["geometry"][4], d["geometry"][5], d["geometry"][6]

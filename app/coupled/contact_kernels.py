@@ -68,6 +68,46 @@ def _rail_row_kernel(x, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected, pos_ra
             out[pos_sleeper[j]] = sleeper[j]
 
 
+@numba.njit(cache=True)
+def _rail_rows_batch_kernel(x, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected, pos_rail, pos_sleeper, row,
+                            out):
+    """The rows of :func:`_rail_row_kernel` at several positions x (m,) at once, into out[:, row, :]
+    (out (m, n_rows, n)): the same closed form with the products as matrix-matrix products
+    (Rho = G - B Phi, rail = Phi - A1 Rho, sleepers = Ke Rho; one BLAS-3 call each instead of m
+    matrix-vector products, the batch of grid rows of app.coupled.system_explicit)."""
+    m = x.size
+    nr = k.size
+    phi = np.empty((nr, m))
+    for i in range(nr):
+        for c in range(m):
+            phi[i, c] = math.cos(k[i] * x[c] - phase[i]) * w[i]
+    if not corrected:
+        for c in range(m):
+            for i in range(nr):
+                out[c, row, pos_rail[i]] = phi[i, c]
+        return
+    ns = xs.size
+    g = np.empty((ns, m))
+    two_pi = 2.0 * math.pi
+    pi = math.pi
+    for j in range(ns):
+        for c in range(m):
+            th = (two_pi * (xs[j] - x[c]) / L) % two_pi
+            t2 = th * th
+            g[j, c] = (c4 * (pi ** 4 / 90.0 - pi ** 2 * t2 / 12.0 + pi * t2 * th / 12.0 - t2 * t2 / 48.0)
+                       + c2 * (pi ** 2 / 6.0 - pi * th / 2.0 + t2 / 4.0))
+    rho = g - np.dot(B, phi)
+    rail = phi - np.dot(A1, rho)
+    for c in range(m):
+        for i in range(nr):
+            out[c, row, pos_rail[i]] = rail[i, c]
+    if pos_sleeper.size:
+        sleeper = np.dot(Ke, rho)
+        for c in range(m):
+            for j in range(pos_sleeper.size):
+                out[c, row, pos_sleeper[j]] = sleeper[j, c]
+
+
 class CompiledRailRow:
     """The vertical rail displacement row w(x) of a track (cyclic block coordinates) scattered
     into a longer coordinate vector: ``row(x, out)`` writes w(x)[i] into out[position[i]]
@@ -109,13 +149,22 @@ class CompiledRailRow:
                          self._pos_sleeper, out)
         return out
 
+    def rows_at(self, x_m: np.ndarray, out: np.ndarray, row: int) -> np.ndarray:
+        """The rows at the positions x_m (m,) into out[:, row, :] (out (m, n_rows, length), zero
+        where this track has no coordinates), by the batched kernel."""
+        _rail_rows_batch_kernel(np.ascontiguousarray(x_m, float), self._k, self._phase, self._w, *self._args,
+                                self._pos_rail, self._pos_sleeper, int(row), out)
+        return out
+
     def _check(self, ev, position):
         L = float(self._args[4]) if self._args[7] else 1.0
         for x in (0.0, 0.123 * L, 0.731 * L):
             ref = np.asarray(ev(x))
             got = self(x, np.zeros(self.length))[position]
-            if np.max(np.abs(got - ref)) > 1e-7 * max(np.max(np.abs(ref)), 1e-300):
-                raise AssertionError("compiled rail row differs from the track model's evaluator")
+            batch = self.rows_at(np.array([x, 0.5 * x]), np.zeros((2, 1, self.length)), 0)[0, 0][position]
+            for row in (got, batch):
+                if np.max(np.abs(row - ref)) > 1e-7 * max(np.max(np.abs(ref)), 1e-300):
+                    raise AssertionError("compiled rail row differs from the track model's evaluator")
 
 
 @numba.njit(cache=True)
@@ -158,8 +207,9 @@ def contact_forces(q, n_wheel, wheel_rows, rail_rows, wheel_track, r, c, hertz_c
 
 @numba.njit(cache=True)
 def contact_approaches(q, n_wheel, wheel_rows, rail_rows, wheel_track, out):
-    """e_k = X_k . q_w - w_j(k) . q (m), the wheel-minus-rail displacement at each contact."""
-    n = q.size
+    """e_k = X_k . q_w - w_j(k) . q (m), the wheel-minus-rail displacement at each contact (the
+    coordinates of the rows, n = rail_rows.shape[1]; q may be longer)."""
+    n = rail_rows.shape[1]
     for k in range(2):
         s = 0.0
         for i in range(n_wheel):
@@ -197,10 +247,14 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
     semi-axes per N^(1/3) (m N^-1/3), FASTSIM flexibilities per unit a (1/Pa), friction;
     grid (2,): FASTSIM (nx, ny). ``steady`` (2, 3) receives FASTSIM's steady Fx, Fy, Mz per
     contact; ``relaxed`` (2, 3) or an empty (0, 3) array: with transient creep the creep forces
-    applied (and written to ``state``) are these relaxed values, the ODE1 states of
-    app.coupled.system_explicit (tau dF/dt + F = F_steady), instead of the steady ones.
-    ``state`` (2, 8) receives, per contact, N, Fx, Fy, Mz (applied forces on the wheel in the
-    contact frame, N and N m), xi, eta, phi (1/m) and the normal approach.
+    applied (and written to ``state``) are these relaxed values, the velocities of the
+    relaxation coordinates of app.coupled.system_explicit (tau G'' + G' = F_steady, F = G'),
+    instead of the steady ones. The coordinates are those of the rail rows,
+    n = rail_rows.shape[1] (q and qd may be longer); an ``out`` of n + 6 entries also receives
+    the steady forces [Fx, Fy, Mz] x 2 contacts in out[n:], the generalised force on the
+    relaxation coordinates. ``state`` (2, 8) receives, per contact, N, Fx, Fy, Mz (applied
+    forces on the wheel in the contact frame, N and N m), xi, eta, phi (1/m) and the normal
+    approach.
 
     Per contact k (s = side[k], n = (0, -s sd, cd), t_x = (1, 0, 0), t_y = (0, cd, s sd)):
         rail displacement  d_r = (0, s (v - r_z theta), w + r_y theta)   (v, theta, w rail rows . q)
@@ -212,7 +266,7 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
         generalised        wheel: X_k^T f + R^T (Mz n); rail: w-row f_r,z, v-row s f_r,y,
                            theta-row (r_y f_r,z - s r_z f_r,y), f_r = -f.
     """
-    n = q.size
+    n = rail_rows.shape[1]
     nt = rail_rows.shape[0] // 3
     V, Om, gam, cd, sd, ry, rz = geometry[0], geometry[1], geometry[2], geometry[3], geometry[4], geometry[5], geometry[6]
     a1, b1, l1, l2, l3, mu = patch[0], patch[1], patch[2], patch[3], patch[4], patch[5]
@@ -232,8 +286,9 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
         for i in range(n_wheel):
             s0 += rotation_rows[m, i] * qd[i]
         w[m] = s0
-    for i in range(n):
+    for i in range(out.size):
         out[i] = 0.0
+    relax_force = out.size == n + 6
     for k in range(2):
         s = side[k]
         j = wheel_track[k]
@@ -273,6 +328,10 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
         steady[k, 0] = fx
         steady[k, 1] = fy
         steady[k, 2] = mz
+        if relax_force:
+            out[n + 3 * k] = fx
+            out[n + 3 * k + 1] = fy
+            out[n + 3 * k + 2] = mz
         if relaxed.shape[0] == 2:
             fx = relaxed[k, 0]
             fy = relaxed[k, 1]

@@ -323,16 +323,19 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
     nw = system.n_wheel
     state = {"k": 0, "i": 0, "bad_t": None}
 
-    def record(t):
-        q = mbs.systemData.GetODE2Coordinates()
+    current, current_t = mbs.systemData.GetODE2Coordinates, mbs.systemData.GetODE2Coordinates_t
+
+    def record(t, deferred=True):
+        # deferred: the contact part may be filled by the coming step's first force evaluation
+        # (system.record_contact); the finiteness test then looks at the previous sample's
+        q = current()
         i = state["i"]
         t_rec[i] = t
         z_rec[i] = q[:nw]
-        e_rec[i] = system.contact_approach(q, t)
-        if tangential:
-            s_rec[i] = system.contact_state(q, mbs.systemData.GetODE2Coordinates_t(), t)
+        system.record_contact(q, current_t() if tangential else None, t, e_rec[i],
+                              s_rec[i] if tangential else None, deferred=deferred)
         state["i"] = i + 1
-        return bool(np.isfinite(e_rec[i]).all() and np.isfinite(z_rec[i]).all())
+        return bool(np.isfinite(e_rec[max(i - 1, 0)]).all() and np.isfinite(z_rec[i]).all())
 
     def pre_step(mbs_, t):  # t is the end of the step about to be taken; the state is at t - h
         if interrupts.requested() is not None:
@@ -347,6 +350,7 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
         return True
 
     mbs.SetPreStepUserFunction(pre_step)
+    system.reset_recording()
     solver_type = getattr(exu.DynamicSolverType, EXPLICIT_SCHEMES[scheme][0])
     t0 = time.perf_counter()
     calls0 = system.counters["force_calls"]
@@ -368,7 +372,8 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
         x = system.x0_m + system.speed_m_per_s * t_fail
         raise SimulationError(f"dynamic solve ({scheme}) failed at t = {t_fail:.6g} s (contact at x = {x:.4g} m): "
                               f"{reason}; state: max|q| = {np.max(np.abs(q_end)):.3e}")
-    record(n_steps * h)
+    system._expect_no_pending_record()
+    record(n_steps * h, deferred=False)
     n = state["i"]
     stats = {"integrator": scheme, "force_evaluations": int(system.counters["force_calls"] - calls0),
              "rail_row_evaluations": int(system.counters["row_evaluations"])}

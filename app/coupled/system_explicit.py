@@ -40,7 +40,7 @@ import exudyn as exu
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-from exudyn.itemInterface import NodeGenericODE1, ObjectGenericODE1, ObjectGenericODE2
+from exudyn.itemInterface import ObjectGenericODE2
 
 from app.config.parameters import IntegratorSettings, SuspensionParameters
 from app.contact.series import SeriesHertzContacts
@@ -60,6 +60,10 @@ def spin_free_basis(spin_coefficients: np.ndarray, n: int) -> np.ndarray:
     P[:nr, :nr - 1] = N
     P[nr:, nr - 1:] = np.eye(n - nr)
     return P
+
+
+#: grid points of the step grid whose rail rows are evaluated together (``_grid_rows``)
+ROW_BATCH = 32
 
 
 @dataclass
@@ -112,9 +116,23 @@ class ExplicitCoupledSystem:
     static_contact_state: np.ndarray | None = None
     #: steady spin perturbation rate of free rolling at the settled state (rad/s)
     steady_spin_rate_rad_per_s: float = 0.0
-    #: transient creep: the ODE1 node of the relaxed creep forces [Fx, Fy, Mz] x 2 contacts
-    #: (-1: steady creep, the forces follow FASTSIM instantaneously)
+    #: transient creep: the ODE2 node of the relaxation coordinates G = [Gx, Gy, Gmz] x 2
+    #: contacts, tau G'' + G' = F_steady, whose velocities are the relaxed creep forces F = G'
+    #: (:func:`_add_tangential_contact_object`); -1: steady creep, the forces follow FASTSIM
+    #: instantaneously. Its 6 coordinates follow the n_coordinates of wheel and track.
     relaxation_node: int = -1
+    #: the contact state recorded at a step's start (tangential contact): "probe" (first record
+    #: of a solve: computed, and compared with the step's first force evaluation), "deferred"
+    #: (copied from that evaluation, equal bit for bit: the probe), "direct" (computed in the
+    #: pre-step function; when the first evaluation is not at the step's start state)
+    record_mode: str = "probe"
+    _pending_record: tuple | None = None
+    _record_buffers: tuple | None = None
+
+    @property
+    def n_relaxation(self) -> int:
+        """Number of relaxation coordinates after the wheel and track ones (6 or 0)."""
+        return 6 if self.relaxation_node >= 0 else 0
 
     @property
     def n_wheel(self) -> int:
@@ -180,15 +198,23 @@ class ExplicitCoupledSystem:
         return rows
 
     def _grid_rows(self, n: int) -> np.ndarray:
-        """Rows at the step grid point t_n = n h (kept for the last few n)."""
+        """Rows at the step grid point t_n = n h, evaluated for ROW_BATCH consecutive grid points
+        at once (one matrix-matrix product per direction instead of ROW_BATCH matrix-vector
+        products: benchmarks/README.md); the last two batches are kept."""
+        b, i = divmod(int(n), ROW_BATCH)
         grid = self.stage_cache.grid
-        hit = grid.get(n)
-        if hit is None:
-            hit = self._rows_at(self.contact_position_m(n * self._time_step_s))
-            if len(grid) >= 4:
+        block = grid.get(b)
+        if block is None:
+            t = (b * ROW_BATCH + np.arange(ROW_BATCH)) * self._time_step_s
+            x = (self.x0_m + self.speed_m_per_s * t) % self.cyclic_length_m
+            block = np.zeros((ROW_BATCH, len(self.row_functions), self.n_coordinates))
+            for j, fn in enumerate(self.row_functions):
+                fn.rows_at(x, block, j)
+            self.counters["row_evaluations"] += ROW_BATCH
+            if len(grid) >= 2:
                 grid.pop(next(iter(grid)))
-            grid[n] = hit
-        return hit
+            grid[b] = block
+        return block[i]
 
     def set_time_grid(self, time_step_s: float, n_steps: int | None = None) -> None:
         """Key the stage cache on t / h (1e-6 h resolution) and empty it. With n_steps, tabulate
@@ -297,10 +323,7 @@ class ExplicitCoupledSystem:
                 self.operators.spin_coefficients))]) @ qw)) > 1e-9 * max(np.linalg.norm(qw), 1e-300):
             raise AssertionError("static state violates the held spin")
         state = np.concatenate([self.reduction.T @ qw, q[n:n + self.n_coordinates - self.n_wheel]])
-        sd = self.mbs.systemData
-        for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
-            sd.SetODE2Coordinates(state.tolist(), configuration=config)
-            sd.SetODE2Coordinates_t([0.0] * state.size, configuration=config)
+        self._set_state(state, np.zeros(state.size))
         load = np.asarray(source.mbs.GetObjectParameter(source.wheel_object, "forceVector"))
         self.set_wheel_load(load)
         self.wheel_force_static = source.wheel_force_static
@@ -437,16 +460,23 @@ class ExplicitCoupledSystem:
             w1 = settle_spin()
         qd[:nw] = w1 * a_spin
         net_fx(w1)
-        sd_ = self.mbs.systemData
-        for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
-            sd_.SetODE2Coordinates(q.tolist(), configuration=config)
-            sd_.SetODE2Coordinates_t(qd.tolist(), configuration=config)
+        # the relaxed creep forces start at their steady values
+        self._set_state(q, qd, st[:, 1:4].ravel())
         self.static_contact_state = st.copy()
         self.steady_spin_rate_rad_per_s = float(w1)
-        if self.relaxation_node >= 0:  # the relaxed creep forces start at their steady values
-            f0 = st[:, 1:4].ravel().tolist()
-            for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
-                sd_.SetODE1Coordinates(f0, configuration=config)
+
+    def _set_state(self, q: np.ndarray, qd: np.ndarray, relaxed_forces: np.ndarray | None = None) -> None:
+        """Initial and current ODE2 state: wheel and track coordinates q, velocities qd (n_coordinates
+        each) and, with transient creep, the relaxation coordinates G = 0 with velocities
+        G' = relaxed_forces (the relaxed creep forces, N and N m; default zero)."""
+        nr = self.n_relaxation
+        rel = np.zeros(nr) if relaxed_forces is None or nr == 0 else np.asarray(relaxed_forces, float)
+        q_all = np.concatenate([np.asarray(q, float), np.zeros(nr)]).tolist()
+        qd_all = np.concatenate([np.asarray(qd, float), rel]).tolist()
+        sd = self.mbs.systemData
+        for config in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+            sd.SetODE2Coordinates(q_all, configuration=config)
+            sd.SetODE2Coordinates_t(qd_all, configuration=config)
 
     # ----------------------------------------------------------------- state access
     def set_wheel_load(self, force_modal: np.ndarray) -> None:
@@ -468,23 +498,101 @@ class ExplicitCoupledSystem:
     def contact_state(self, q: np.ndarray, qd: np.ndarray, t: float) -> np.ndarray:
         """(2, 8) per-contact state of the tangential kernel at coordinates q, velocities qd and
         time t: N, Fx, Fy, Mz (contact frame, on the wheel), xi, eta, phi, normal approach
-        (app.coupled.contact_kernels.CONTACT_STATE_COLUMNS)."""
-        d = self.tangential
-        rows, r, c = self.stage_state(t)
+        (app.coupled.contact_kernels.CONTACT_STATE_COLUMNS). q, qd: the n_coordinates of wheel and
+        track, or the whole ODE2 vector (then the relaxed creep forces are taken from its
+        relaxation velocities; otherwise from the current state)."""
         st = np.zeros((2, 8))
-        tangential_contact_forces(np.asarray(q, float), np.asarray(qd, float), self.n_wheel, d["wheel_rows"],
-                                  d["convective_rows"], d["rotation_rows"], rows, np.asarray(self.wheel_track),
-                                  d["side"], d["geometry"], r, c, float(self.contacts.hertz_constant_n_per_m1_5),
-                                  d["patch"], d["grid"], np.zeros(self.n_coordinates), st, self.relaxed_creep_forces(),
-                                  np.zeros((2, 3)))
+        self.record_contact(np.asarray(q, float), np.asarray(qd, float), t, np.zeros(2), st)
         return st
 
+    def record_contact(self, q: np.ndarray, qd: np.ndarray, t: float, approach_out: np.ndarray,
+                       state_out: np.ndarray | None, deferred: bool = False) -> None:
+        """What the dynamic solve records per sample, in place: the contact approaches e_k (m,
+        ``contact_approach``) into approach_out (2,) and, with tangential contact, the kernel's
+        contact state (``contact_state``) into state_out (2, 8); q, qd as ``contact_state``.
+
+        ``deferred`` (the pre-step record of an explicit solve, the state at the start of the
+        step about to be taken): with tangential contact both are copied from the step's first
+        force evaluation, which a Runge-Kutta scheme makes at exactly that state (t_n, y_n),
+        instead of evaluating the kernel twice (``record_mode``; the first record of a solve
+        checks it bit for bit and falls back to the direct evaluation otherwise)."""
+        tangential = state_out is not None and self.tangential is not None
+        if deferred and tangential and self.record_mode != "direct":
+            self._expect_no_pending_record()
+            if self.record_mode == "deferred":
+                self._pending_record = (t, approach_out, state_out, None)
+                return
+        self._record_direct(q, qd, t, approach_out, state_out)
+        if deferred and tangential and self.record_mode == "probe":
+            self._pending_record = (t, np.zeros(2), np.zeros((2, 8)), (approach_out.copy(), state_out.copy()))
+
+    def reset_recording(self) -> None:
+        """Start of a solve: the deferred record is probed again."""
+        self.record_mode, self._pending_record = "probe", None
+
+    def _expect_no_pending_record(self) -> None:
+        if self._pending_record is None:
+            return
+        if self._pending_record[3] is None:
+            raise AssertionError("a deferred contact record was not taken by the step's first force evaluation")
+        self.record_mode, self._pending_record = "direct", None
+
+    def take_pending_record(self, t: float, q: np.ndarray, rows: np.ndarray, contact_state: np.ndarray) -> None:
+        """Called by the force evaluation at stage time t with the stage coordinates q, the rows
+        and the kernel's contact state: fills (or probes) the pending record of the step start."""
+        t0, approach_out, state_out, probe = self._pending_record
+        self._pending_record = None
+        if abs(t - t0) > 1e-6 * self._time_step_s:
+            if probe is None:
+                raise AssertionError(f"the first force evaluation after the record at t = {t0} is at t = {t}")
+            self.record_mode = "direct"
+            return
+        contact_approaches(q, self.n_wheel, self.wheel_rows, rows, self._wheel_track_array, approach_out)
+        state_out[...] = contact_state
+        if probe is not None:
+            same = np.array_equal(approach_out, probe[0]) and np.array_equal(state_out, probe[1])
+            self.record_mode = "deferred" if same else "direct"
+
+    def _record_direct(self, q, qd, t, approach_out, state_out) -> None:
+        rows, r, c = self.stage_state(t)
+        contact_approaches(q, self.n_wheel, self.wheel_rows, rows, self._wheel_track_array, approach_out)
+        if state_out is None or self.tangential is None:
+            return
+        d = self.tangential
+        N = self.n_coordinates
+        if self.n_relaxation == 0:
+            relaxed = _STEADY
+        elif qd.size == N + 6:
+            relaxed = qd[N:].reshape(2, 3)
+        else:
+            relaxed = self.relaxed_creep_forces()
+        tangential_contact_forces(q, qd, self.n_wheel, d["wheel_rows"], d["convective_rows"], d["rotation_rows"],
+                                  rows, self._wheel_track_array, d["side"], d["geometry"], r, c,
+                                  float(self.contacts.hertz_constant_n_per_m1_5), d["patch"], d["grid"],
+                                  self._record_scratch, state_out, relaxed, self._record_steady)
+
+    @property
+    def _wheel_track_array(self) -> np.ndarray:
+        if self._record_buffers is None:  # (wheel_track as int64, force scratch, steady scratch)
+            self._record_buffers = (np.asarray(self.wheel_track, np.int64), np.zeros(self.n_coordinates),
+                                    np.zeros((2, 3)))
+        return self._record_buffers[0]
+
+    @property
+    def _record_scratch(self) -> np.ndarray:
+        return self._record_buffers[1]
+
+    @property
+    def _record_steady(self) -> np.ndarray:
+        return self._record_buffers[2]
+
     def relaxed_creep_forces(self) -> np.ndarray:
-        """(2, 3) the relaxed creep forces [Fx, Fy, Mz] per contact of the current state (the ODE1
-        coordinates), or an empty (0, 3) array with steady creep."""
+        """(2, 3) the relaxed creep forces [Fx, Fy, Mz] per contact of the current state (the
+        velocities of the relaxation coordinates), or an empty (0, 3) array with steady creep."""
         if self.relaxation_node < 0:
             return _STEADY
-        return np.asarray(self.mbs.systemData.GetODE1Coordinates(), float).reshape(2, 3)
+        N = self.n_coordinates
+        return np.asarray(self.mbs.systemData.GetODE2Coordinates_t(), float)[N:N + 6].reshape(2, 3)
 
 
 #: the relaxed-force argument of the kernel that selects the steady law
@@ -494,12 +602,31 @@ _STEADY = np.zeros((0, 3))
 def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
     """The contact force user function with tangential contact (the compiled kernel
     ``tangential_contact_forces``; velocities read like the coordinates, checked on the first
-    calls)."""
+    calls).
+
+    Transient creep, tau F' + F = F_steady (tau = sigma / V, app.contact.tangential), is carried
+    by six ODE2 relaxation coordinates G per wheelset (Fx, Fy, Mz per contact) with the relaxed
+    force F = G' as their velocity: one ObjectGenericODE2 with mass tau I and damping I,
+
+        tau G'' + G' = F_steady(q, q', F)       <=>   tau F' + F = F_steady,
+
+    and F_steady the generalised force on G from the same contact user function. G itself is the
+    integral of F (never used); an explicit Runge-Kutta scheme integrates (G, G') exactly as it
+    would the first-order lag alone (the G row does not feed back), so this is the lag ODE of an
+    ODE1 node, integrated in the one ODE2 force call of each stage instead of a second Python
+    call with its own cache of the stage state."""
     N = system.n_coordinates
     nw = system.n_wheel
-    out = np.zeros(N)
-    st = np.zeros((2, 8))
     d = system.tangential
+    relax = bool(d["relaxation"])
+    if relax:
+        tau = float(d["relaxation_time_s"])
+        system.relaxation_node = int(_new_node(mbs, 6))
+        _add_linear_object(mbs, system.relaxation_node, tau * sp.identity(6), sp.identity(6),
+                           sp.csr_matrix((6, 6)))
+        nodes = list(nodes) + [system.relaxation_node]
+    out = np.zeros(N + (6 if relax else 0))
+    st = np.zeros((2, 8))
     wt = np.asarray(system.wheel_track, np.int64)
     args = (d["wheel_rows"], d["convective_rows"], d["rotation_rows"])
     side, geometry, patch, grid = d["side"], d["geometry"], d["patch"], d["grid"]
@@ -510,58 +637,27 @@ def _add_tangential_contact_object(mbs, system: ExplicitCoupledSystem, nodes: li
     current_t = mbs.systemData.GetODE2Coordinates_t
     check = {"left": 4}
     steady = np.zeros((2, 3))
-    if not d["relaxation"]:
-        def contact_force(mbs_, t, item, q, q_t):
-            rows, r, c = state(t)
-            counters["force_calls"] += 1
-            qs = current()
-            vs = current_t()
-            if check["left"]:
-                check["left"] -= 1
-                if not (np.array_equal(qs, np.asarray(q, float)) and np.array_equal(vs, np.asarray(q_t, float))):
-                    raise AssertionError("current ODE2 coordinates or velocities differ from the user function's q, q_t")
-            return tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st,
-                                             _STEADY, steady)
-
-        return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
-
-    # transient creep: the ODE2 force applies the relaxed forces (ODE1 coordinates F), the ODE1
-    # right-hand side is dF/dt = (F_steady - F) / tau; both need the kernel at the same stage
-    # state, evaluated once: the first of the two calls of a stage computes it, the second finds
-    # the same (t, q, q', F) in the cache (Exudyn's call order within a stage is not assumed)
-    current_1 = mbs.systemData.GetODE1Coordinates
-    rate = 1.0 / d["relaxation_time_s"]
-    cache = {"t": None, "q": None, "v": None, "f": None}
-
-    def evaluate(t):
-        qs, vs, fs = current(), current_t(), current_1()
-        if (cache["t"] == t and np.array_equal(qs, cache["q"]) and np.array_equal(vs, cache["v"])
-                and np.array_equal(fs, cache["f"])):
-            return
-        rows, r, c = state(t)
-        counters["force_calls"] += 1
-        tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st,
-                                  np.asarray(fs, float).reshape(2, 3), steady)
-        cache["t"], cache["q"], cache["v"], cache["f"] = t, qs.copy(), vs.copy(), fs.copy()
 
     def contact_force(mbs_, t, item, q, q_t):
+        # the object spans every ODE2 coordinate in system order, and during a stage Exudyn's
+        # current configuration is the stage state: the numpy reads replace converting the lists
+        # q, q_t (checked on the first calls); a list is returned, which Exudyn converts faster
+        # than an array (benchmarks/README.md)
+        rows, r, c = state(t)
+        counters["force_calls"] += 1
+        qs = current()
+        vs = current_t()
         if check["left"]:
             check["left"] -= 1
-            if not (np.array_equal(current(), np.asarray(q, float))
-                    and np.array_equal(current_t(), np.asarray(q_t, float))):
+            if not (np.array_equal(qs, np.asarray(q, float)) and np.array_equal(vs, np.asarray(q_t, float))):
                 raise AssertionError("current ODE2 coordinates or velocities differ from the user function's q, q_t")
-        evaluate(t)
-        return out
+        relaxed = vs[N:].reshape(2, 3) if relax else _STEADY
+        tangential_contact_forces(qs, vs, nw, *args, rows, wt, side, geometry, r, c, CH, patch, grid, out, st,
+                                  relaxed, steady)
+        if system._pending_record is not None:  # the step's start state (record_contact, deferred)
+            system.take_pending_record(t, qs, rows, st)
+        return out.tolist()
 
-    def relaxation_rate(mbs_, t, item, f):
-        if check["left"] and not np.array_equal(current_1(), np.asarray(f, float)):
-            raise AssertionError("current ODE1 coordinates differ from the user function's coordinates")
-        evaluate(t)
-        return rate * (steady.ravel() - np.asarray(f, float))
-
-    system.relaxation_node = int(mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * 6, initialCoordinates=[0.0] * 6,
-                                                             numberOfODE1Coordinates=6)))
-    mbs.AddObject(ObjectGenericODE1(nodeNumbers=[system.relaxation_node], rhsUserFunction=relaxation_rate))
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
 
 
@@ -644,7 +740,7 @@ def _add_contact_object(mbs, system: ExplicitCoupledSystem, nodes: list) -> int:
             check["left"] -= 1
             if not np.array_equal(qs, np.asarray(q, float)):
                 raise AssertionError("current ODE2 coordinates differ from the user function's q")
-        return contact_forces(qs, nw, Xw, rows, wt, r, c, CH, out, forces)
+        return contact_forces(qs, nw, Xw, rows, wt, r, c, CH, out, forces).tolist()
 
     return mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, forceUserFunction=contact_force))
 
@@ -750,6 +846,6 @@ def build_explicit_system(
         wheel_residual_flexibility_m_per_n, geometric_stiffness=geometric_stiffness)
     system.contact_object = _add_contact_object(mbs, system, nodes)
     mbs.Assemble()
-    if mbs.systemData.ODE2Size() != N:
-        raise AssertionError("coordinate layout of the explicit system is not [wheel, track groups]")
+    if mbs.systemData.ODE2Size() != N + system.n_relaxation:
+        raise AssertionError("coordinate layout of the explicit system is not [wheel, track groups, relaxation]")
     return system
