@@ -50,6 +50,15 @@ def test_compiled_rail_row_matches_the_track_evaluator_scattered():
         # two summation orders differ by ~1e-9 of the row (see CompiledRailRow)
         assert np.max(np.abs(got[pos] - ref)) < 1e-7 * np.max(np.abs(ref))
         assert np.all(got[:7] == 0.0)
+    # the batched kernel (rows of several step-grid points by matrix-matrix products): the same
+    # closed form in another summation order, so the same 1e-7 bound; every batch column is its
+    # own position, and the other rows of the output stay untouched
+    xs = rng.uniform(0.0, tr.params.cyclic_length_m, 6)
+    block = row.rows_at(xs, np.zeros((6, 2, tr.n_coordinates + 7)), 1)
+    assert np.all(block[:, 0] == 0.0) and np.all(block[:, 1, :7] == 0.0)
+    for c, x in enumerate(xs):
+        ref = np.asarray(ev(x))
+        assert np.max(np.abs(block[c, 1, pos] - ref)) < 1e-7 * np.max(np.abs(ref))
 
 
 def test_contact_forces_are_the_hertz_forces_along_the_contact_rows():

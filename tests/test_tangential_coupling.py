@@ -338,3 +338,49 @@ def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
     # (the largest creepage, sin(delta) / R0): the same arithmetic on rows of that size
     assert np.max(np.abs(got[:, :4] - ref[:, :4])) < 1e-9 * np.max(ref[:, 0])
     assert np.max(np.abs(got[:, 4:7] - ref[:, 4:7])) < 1e-9 * np.max(np.abs(ref[:, 6]))
+
+
+def test_the_step_start_record_from_the_first_force_evaluation_equals_the_direct_evaluation():
+    """The explicit solve records the contact state at each step's start from that step's first
+    force evaluation (a Runge-Kutta scheme evaluates at exactly (t_n, y_n)); the first record of
+    a solve is probed bit for bit. The same short run with the record forced to the direct
+    evaluation in the pre-step function must give identical histories (equal bit for bit: the
+    same kernel on the same inputs), and the deferred mode must have been taken."""
+    from app.coupled.solver import solve_explicit, solve_static
+
+    over = ["run.run_in_m=0.2", "run.length_m=0.2", "outputs.plots=false"]
+    hists = []
+    for forced in (None, "direct"):
+        sim = simulation(over)
+        system = sim.build()
+        solve_static(system)
+        if forced:  # a probe that never succeeds: every record computed in the pre-step function
+            def never(*args, _s=system):
+                _s.record_mode, _s._pending_record = "direct", None
+            system.take_pending_record = never
+        end = sim.case.run.distance_m / sim.case.speed_m_per_s
+        hists.append(solve_explicit(system, end, sim.case.solver))
+        assert system.record_mode == ("deferred" if forced is None else "direct")
+    a, b = hists
+    assert a.contact_state.shape == b.contact_state.shape and a.contact_state.shape[0] > 10
+    assert np.array_equal(a.contact_state, b.contact_state)
+    assert np.array_equal(a.contact_coordinates, b.contact_coordinates)
+
+
+def test_relaxation_coordinates_carry_the_relaxed_creep_forces_as_velocities():
+    """Transient creep runs as six ODE2 coordinates G after wheel and track (mass tau, damping 1,
+    generalised force F_steady): the settled state starts them at G = 0 with G' = FASTSIM's
+    steady forces, which is what relaxed_creep_forces() returns, and the contact state of the
+    settled state applies exactly those forces (bit for bit: they are its input)."""
+    sim, system, forces = _settled()
+    N = system.n_coordinates
+    mbs = system.mbs
+    assert system.n_relaxation == 6 and mbs.systemData.ODE2Size() == N + 6
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(), float)
+    qd = np.asarray(mbs.systemData.GetODE2Coordinates_t(), float)
+    assert np.all(q[N:] == 0.0)
+    st = system.static_contact_state
+    assert np.array_equal(qd[N:].reshape(2, 3), st[:, 1:4])
+    assert np.array_equal(system.relaxed_creep_forces(), st[:, 1:4])
+    got = system.contact_state(q, qd, 0.0)
+    assert np.array_equal(got[:, 1:4], st[:, 1:4])
