@@ -53,10 +53,13 @@ def test_compiled_rail_row_matches_the_track_evaluator_scattered():
     # the batched kernel (rows of several step-grid points by matrix-matrix products): the same
     # closed form in another summation order, so the same 1e-7 bound; every batch column is its
     # own position, and the other rows of the output stay untouched
-    xs = rng.uniform(0.0, tr.params.cyclic_length_m, 6)
-    block = row.rows_at(xs, np.zeros((6, 2, tr.n_coordinates + 7)), 1)
+    # (equally spaced from x0 by the rotation recurrence, its m eps far below that; the
+    # positions run past the cyclic length L: the cyclic wavenumbers make the row periodic)
+    L = tr.params.cyclic_length_m
+    x0, dx = 0.8 * L, 0.0731 * L
+    block = row.rows_at(x0, dx, np.zeros((6, 2, tr.n_coordinates + 7)), 1)
     assert np.all(block[:, 0] == 0.0) and np.all(block[:, 1, :7] == 0.0)
-    for c, x in enumerate(xs):
+    for c, x in enumerate((x0 + dx * np.arange(6)) % L):
         ref = np.asarray(ev(x))
         assert np.max(np.abs(block[c, 1, pos] - ref)) < 1e-7 * np.max(np.abs(ref))
 

@@ -69,18 +69,25 @@ def _rail_row_kernel(x, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected, pos_ra
 
 
 @numba.njit(cache=True)
-def _rail_rows_batch_kernel(x, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected, pos_rail, pos_sleeper, row,
-                            out):
-    """The rows of :func:`_rail_row_kernel` at several positions x (m,) at once, into out[:, row, :]
-    (out (m, n_rows, n)): the same closed form with the products as matrix-matrix products
-    (Rho = G - B Phi, rail = Phi - A1 Rho, sleepers = Ke Rho; one BLAS-3 call each instead of m
-    matrix-vector products, the batch of grid rows of app.coupled.system_explicit)."""
-    m = x.size
+def _rail_rows_batch_kernel(x0, dx, m, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected, pos_rail, pos_sleeper,
+                            row, out):
+    """The rows of :func:`_rail_row_kernel` at the m equally spaced positions x_c = x0 + c dx
+    (m; c = 0 .. m-1; the cyclic wavenumbers k_i = 2 pi p_i / L make cos(k x - phase) periodic,
+    so x need not be reduced to [0, L)) into out[:, row, :] (out (m, n_rows, n)): the same
+    closed form, with cos(k_i x_c - phase_i) by the rotation recurrence from the exact value at
+    x0 (one cos and sin per mode instead of m; ~m eps of round-off) and the products as
+    matrix-matrix products (Rho = G - B Phi, rail = Phi - A1 Rho, sleepers = Ke Rho; one BLAS-3
+    call each instead of m matrix-vector products: the batch of step-grid rows of
+    app.coupled.system_explicit)."""
     nr = k.size
     phi = np.empty((nr, m))
     for i in range(nr):
+        a = k[i] * x0 - phase[i]
+        ca, sa = math.cos(a), math.sin(a)
+        cd, sd = math.cos(k[i] * dx), math.sin(k[i] * dx)
         for c in range(m):
-            phi[i, c] = math.cos(k[i] * x[c] - phase[i]) * w[i]
+            phi[i, c] = ca * w[i]
+            ca, sa = ca * cd - sa * sd, sa * cd + ca * sd
     if not corrected:
         for c in range(m):
             for i in range(nr):
@@ -92,7 +99,7 @@ def _rail_rows_batch_kernel(x, k, phase, w, B, A1, Ke, xs, L, c4, c2, corrected,
     pi = math.pi
     for j in range(ns):
         for c in range(m):
-            th = (two_pi * (xs[j] - x[c]) / L) % two_pi
+            th = (two_pi * (xs[j] - (x0 + c * dx)) / L) % two_pi
             t2 = th * th
             g[j, c] = (c4 * (pi ** 4 / 90.0 - pi ** 2 * t2 / 12.0 + pi * t2 * th / 12.0 - t2 * t2 / 48.0)
                        + c2 * (pi ** 2 / 6.0 - pi * th / 2.0 + t2 / 4.0))
@@ -120,9 +127,17 @@ class CompiledRailRow:
     correction rho = g - B phi cancels by a factor ~3e6 (reference track: |g| 1.6e-5,
     |rho| 5e-12 m/N), so either order carries ~1e-9 relative round-off in the sleeper columns."""
 
-    def __init__(self, evaluator, position: np.ndarray, length: int):
+    def __init__(self, evaluator, position: np.ndarray, length: int, cyclic_length_m: float | None = None):
         ev = evaluator
         position = np.asarray(position, np.int64)
+        # the rows are periodic in the cyclic length L (the batched kernel relies on it): every
+        # wavenumber is a whole number of waves per L
+        L = float(ev.L) if ev.corrected else cyclic_length_m
+        if L is not None:
+            waves = np.asarray(ev.k, float) * float(L) / (2.0 * np.pi)
+            if np.max(np.abs(waves - np.round(waves)), initial=0.0) > 1e-9 * max(np.max(np.abs(waves)), 1.0):
+                raise ValueError("rail row wavenumbers are not cyclic (k L / 2 pi not whole numbers)")
+        self.periodic = L is not None
         sl = np.arange(ev.n)[ev.sl]
         self.length = int(length)
         self._pos_rail = position[sl]
@@ -149,20 +164,24 @@ class CompiledRailRow:
                          self._pos_sleeper, out)
         return out
 
-    def rows_at(self, x_m: np.ndarray, out: np.ndarray, row: int) -> np.ndarray:
-        """The rows at the positions x_m (m,) into out[:, row, :] (out (m, n_rows, length), zero
-        where this track has no coordinates), by the batched kernel."""
-        _rail_rows_batch_kernel(np.ascontiguousarray(x_m, float), self._k, self._phase, self._w, *self._args,
-                                self._pos_rail, self._pos_sleeper, int(row), out)
+    def rows_at(self, x0_m: float, dx_m: float, out: np.ndarray, row: int) -> np.ndarray:
+        """The rows at the out.shape[0] positions x0_m + c dx_m (m) into out[:, row, :] (out (m,
+        n_rows, length), zero where this track has no coordinates), by the batched kernel (the
+        positions may run past the cyclic length only for a row checked periodic)."""
+        if not self.periodic and x0_m + dx_m * (out.shape[0] - 1) > x0_m:
+            raise ValueError("batched rows of a row not checked periodic (give cyclic_length_m)")
+        _rail_rows_batch_kernel(float(x0_m), float(dx_m), int(out.shape[0]), self._k, self._phase, self._w,
+                                *self._args, self._pos_rail, self._pos_sleeper, int(row), out)
         return out
 
     def _check(self, ev, position):
         L = float(self._args[4]) if self._args[7] else 1.0
         for x in (0.0, 0.123 * L, 0.731 * L):
             ref = np.asarray(ev(x))
-            got = self(x, np.zeros(self.length))[position]
-            batch = self.rows_at(np.array([x, 0.5 * x]), np.zeros((2, 1, self.length)), 0)[0, 0][position]
-            for row in (got, batch):
+            rows = [self(x, np.zeros(self.length))[position]]
+            if self.periodic:
+                rows.append(self.rows_at(x - 0.37 * L, 0.37 * L, np.zeros((2, 1, self.length)), 0)[1, 0][position])
+            for row in rows:
                 if np.max(np.abs(row - ref)) > 1e-7 * max(np.max(np.abs(ref)), 1e-300):
                     raise AssertionError("compiled rail row differs from the track model's evaluator")
 
@@ -288,6 +307,9 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
         w[m] = s0
     for i in range(out.size):
         out[i] = 0.0
+    gz = np.zeros(nt)
+    gy = np.zeros(nt)
+    gt = np.zeros(nt)
     relax_force = out.size == n + 6
     for k in range(2):
         s = side[k]
@@ -353,10 +375,12 @@ def tangential_contact_forces(q, qd, n_wheel, wheel_rows, convective_rows, rotat
         for i in range(n_wheel):
             out[i] += (wheel_rows[k, 0, i] * f0 + wheel_rows[k, 1, i] * f1 + wheel_rows[k, 2, i] * f2
                        + rotation_rows[1, i] * m1 + rotation_rows[2, i] * m2)
-        # the opposite force on the rail: vertical, lateral and torsion rows
-        gz = -f2
-        gy = -s * f1
-        gt = -ry * f2 + s * rz * f1
+        # the opposite force on the rail: vertical, lateral and torsion rows (summed per track,
+        # applied in one pass below)
+        gz[j] += -f2
+        gy[j] += -s * f1
+        gt[j] += -ry * f2 + s * rz * f1
+    for j in range(nt):
         for i in range(n_wheel, n):
-            out[i] += rail_rows[j, i] * gz + rail_rows[nt + j, i] * gy + rail_rows[2 * nt + j, i] * gt
+            out[i] += rail_rows[j, i] * gz[j] + rail_rows[nt + j, i] * gy[j] + rail_rows[2 * nt + j, i] * gt[j]
     return out

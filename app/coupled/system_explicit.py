@@ -25,7 +25,15 @@ direction and track, the residual-flexibility-corrected rows of the track model)
 user function is ``app.coupled.contact_kernels.tangential_contact_forces``: the normal force
 along the contact normal, FASTSIM's creep forces from the creepages of the motion (with the
 Eulerian convective velocity Omega dPhi/dtheta at the tread) and their reactions on the rail
-about its shear centre, compiled and evaluated at every stage.
+about its shear centre, compiled and evaluated at every stage. Transient creep adds six ODE2
+relaxation coordinates G after wheel and track (mass tau, damping 1: tau G'' + G' = F_steady,
+the relaxed creep forces F = G'; :func:`_add_tangential_contact_object`), driven by the same
+force call.
+
+Per step (benchmarks/README.md, "Issue 14, third round"): the rows of ROW_BATCH consecutive
+step-grid points are evaluated together (matrix-matrix products), the force is returned to
+Exudyn as a list (its conversion of an array costs twice the ``tolist``), and the state recorded
+at each step's start is the step's first force evaluation (``record_contact``).
 
 The static equilibrium is solved by Exudyn's static solver on the constraint assembly of the
 same model (``static_equivalent``; its sparse Jacobian is ~10x cheaper than the dense rank-two
@@ -108,6 +116,7 @@ class ExplicitCoupledSystem:
     rows_per_step: bool = False
     _time_step_s: float = 1.0
     _geometry_grid: tuple | None = None
+    _last_half_step: tuple = (-1, None)
     _omega_max: float | None = None
     _build_constraint_system: Callable | None = None
     #: tangential contact data (None: normal contact only), see :func:`_tangential_data`
@@ -161,7 +170,24 @@ class ExplicitCoupledSystem:
     def stage_state(self, t: float):
         """(rail rows (n_tracks, n_coordinates), r (2,), c (2,)) at contact position x_c(t),
         evaluated once per distinct time (at most 8 kept); with ``rows_per_step`` the rows are
-        interpolated linearly between the step's grid points t_n, t_n + h."""
+        interpolated linearly between the step's grid points t_n, t_n + h.
+
+        Fast path (rows once per step, the half-step geometry grid set: a dynamic solve): at
+        t = m h / 2 (RK44's stage times) the grid rows (m even) or their mean (m odd: the linear
+        interpolation at w = 1/2) and the tabulated r, c, with the last m kept (stages 2 and 3
+        share it; the pre-step record and stage 1 too)."""
+        g = self._geometry_grid
+        if g is not None and self.rows_per_step and not self.frozen["static"]:
+            u = 2.0 * t / self._time_step_s
+            m = int(round(u))
+            if m == self._last_half_step[0] and abs(u - m) < 1e-6:
+                return self._last_half_step[1]
+            if 0 <= m < g[0].shape[0] and abs(u - m) < 1e-6:
+                n, odd = divmod(m, 2)
+                rows = 0.5 * (self._grid_rows(n) + self._grid_rows(n + 1)) if odd else self._grid_rows(n)
+                hit = (rows, g[0][m], g[1][m])
+                self._last_half_step = (m, hit)
+                return hit
         cache = self.stage_cache
         key = round(t * cache.scale)
         hit = cache.entries.get(key)
@@ -205,11 +231,10 @@ class ExplicitCoupledSystem:
         grid = self.stage_cache.grid
         block = grid.get(b)
         if block is None:
-            t = (b * ROW_BATCH + np.arange(ROW_BATCH)) * self._time_step_s
-            x = (self.x0_m + self.speed_m_per_s * t) % self.cyclic_length_m
+            x0 = (self.x0_m + self.speed_m_per_s * (b * ROW_BATCH) * self._time_step_s) % self.cyclic_length_m
             block = np.zeros((ROW_BATCH, len(self.row_functions), self.n_coordinates))
             for j, fn in enumerate(self.row_functions):
-                fn.rows_at(x, block, j)
+                fn.rows_at(x0, self.speed_m_per_s * self._time_step_s, block, j)
             self.counters["row_evaluations"] += ROW_BATCH
             if len(grid) >= 2:
                 grid.pop(next(iter(grid)))
@@ -224,6 +249,7 @@ class ExplicitCoupledSystem:
         self._time_step_s = float(time_step_s)
         self.stage_cache = _StageCache(1e6 / float(time_step_s))
         self._geometry_grid = None
+        self._last_half_step = (-1, None)
         if n_steps is not None:
             x = self.x0_m + self.speed_m_per_s * 0.5 * float(time_step_s) * np.arange(2 * int(n_steps) + 1)
             try:
@@ -820,11 +846,12 @@ def build_explicit_system(
         positions.append(pos)
     N = offset
     for j, tr in enumerate(tracks):
-        row_functions.append(CompiledRailRow(tr._row_evaluator, positions[j], N))
+        row_functions.append(CompiledRailRow(tr._row_evaluator, positions[j], N, tr.params.cyclic_length_m))
     if with_tangential:  # then the lateral rows of all tracks, then the torsion rows
         for direction in ("lateral", "torsion"):
             for j, tr in enumerate(tracks):
-                row_functions.append(CompiledRailRow(tr.row_evaluator(direction), positions[j], N))
+                row_functions.append(CompiledRailRow(tr.row_evaluator(direction), positions[j], N,
+                                                     tr.params.cyclic_length_m))
     contacts = series_contacts(tracks, wheel_track, hertz_constant_n_per_m15, irregularities, residual_flexibility,
                                wheel_residual_flexibility_m_per_n)
     X = np.vstack([np.asarray(wheelset.point_modes[f"contact_{s}"], float)[2] for s in WHEELS])
