@@ -384,3 +384,35 @@ def test_relaxation_coordinates_carry_the_relaxed_creep_forces_as_velocities():
     assert np.array_equal(system.relaxed_creep_forces(), st[:, 1:4])
     got = system.contact_state(q, qd, 0.0)
     assert np.array_equal(got[:, 1:4], st[:, 1:4])
+
+
+def test_tangential_default_run_is_within_half_a_percent_of_the_converged_run():
+    """Issue 14's accuracy target for the default model (FASTSIM with transient creep; RK44 at
+    5.3e-5 s, vertical track to 8 kHz, rail lateral 3 kHz / torsion 2 kHz, rows once per step):
+    k_Q, k_sigma and Q_max within 0.5 % of the run converged in the step and in the rail's
+    frequency limits (vertical 10 kHz, lateral 5 kHz, torsion 3 kHz, rows at every stage;
+    Richardson of RK44 at 2e-5 and 1e-5 s, fourth order: X = X(h/2) + (X(h/2) - X(h)) / 15).
+    Measured on this 1 m + 2 m run: +0.020 % / +0.025 % / +0.020 %; the two converged steps
+    differ by 6e-5, so the reference itself is good to ~4e-6. The creep-force peaks are held to
+    the 5 % that the rail f_max convergence study allowed when it chose the 3 / 2 kHz limits
+    (benchmarks/README.md, "Rail f_max of the lateral and torsion directions"; measured here
+    +0.35 % lateral, -1.0 % longitudinal)."""
+    from app.post.results import summarise
+
+    base = ["excitation.type='harmonic'", "excitation.wavelength_m=0.06", "excitation.iso3095_multiple=10",
+            "speed_kmh=300", "run.run_in_m=1.0", "run.length_m=2.0", "outputs.plots=false"]
+    converged = ["track.f_max_hz=10000", "track.f_max_lateral_hz=5000", "track.f_max_torsion_hz=3000",
+                 "solver.rail_rows_once_per_step=false"]
+
+    def factors(extra):
+        s = summarise(simulation(base + extra).run())
+        assert s["tangential_model"] != "none"
+        return np.array([s["k_q"], s["k_sigma"], s["q_max_n"], s["lateral_force_max_n"], s["longitudinal_force_max_n"]])
+
+    h1 = factors(converged + ["solver.time_step_s=2e-5"])
+    h2 = factors(converged + ["solver.time_step_s=1e-5"])
+    ref = h2 + (h2 - h1) / 15.0
+    default = factors([])
+    rel = default / ref - 1.0
+    assert np.all(np.abs(rel[:3]) < 5e-3), (default, ref)
+    assert np.all(np.abs(rel[3:]) < 5e-2), (default, ref)
