@@ -243,6 +243,8 @@ def solve_dynamic(system, end_time_s: float,
 #: Exudyn's VelocityVerlet (one force evaluation per step, bound 2) was measured and left out:
 #: its k_Q error falls only like h^1.5 (0.77 % at 2.5e-5 s, 0.56 % at 2e-5 s; benchmarks/README.md)
 EXPLICIT_SCHEMES = {"rk44": ("RK44", 2.75)}
+#: force evaluations per step of each explicit scheme
+EXPLICIT_STAGES = {"rk44": 4}
 
 
 def explicit_settings(time_step_s: float, n_steps: int) -> "exu.SimulationSettings":
@@ -354,6 +356,12 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
     solver_type = getattr(exu.DynamicSolverType, EXPLICIT_SCHEMES[scheme][0])
     t0 = time.perf_counter()
     calls0 = system.counters["force_calls"]
+    # Exudyn warns of memory allocations "in every time step" above 1e5 new vectors in a solve:
+    # the contact force returned as a list (converted faster than an array: benchmarks/README.md)
+    # costs ~4.5 per stage evaluation by design; the warning stays for anything above 10
+    import exudyn.solver as exudyn_solver
+    threshold = exudyn_solver.solverCheckMemoryAllocationsThreshold
+    exudyn_solver.solverCheckMemoryAllocationsThreshold = max(threshold, 10 * EXPLICIT_STAGES[scheme] * n_steps)
     try:
         with interrupts.deferred():
             ok = mbs.SolveDynamic(explicit_settings(h, n_steps), solverType=solver_type)
@@ -362,6 +370,8 @@ def solve_explicit(system, end_time_s: float, integrator: IntegratorSettings,
         reason = f"{type(exc).__name__}: {exc}"
     else:
         reason = "solver returned failure"
+    finally:
+        exudyn_solver.solverCheckMemoryAllocationsThreshold = threshold
     interrupts.raise_if_requested()
     wall = time.perf_counter() - t0
     q_end = np.asarray(mbs.systemData.GetODE2Coordinates())
