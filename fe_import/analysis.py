@@ -131,11 +131,14 @@ def eulerian_eigen(model: WheelsetModalModel, omega: float, with_geometric: bool
     return s, X[:m]
 
 
-def eulerian_frequencies_hz(model: WheelsetModalModel, omega: float, n_max: int = None):
+def eulerian_frequencies_hz(model: WheelsetModalModel, omega: float, n_max: int = None,
+                            with_geometric: bool = True):
     """Damped natural frequencies (Hz) of the free Eulerian wheelset at spin omega (rad/s), from
     the eigenvalues of ``eulerian_eigen`` with modal damping: (frequencies >= 0 in ascending
-    order, their modal-space eigenvectors), one entry per conjugate pair."""
-    s, X = eulerian_eigen(model, omega, damping=True)
+    order, their modal-space eigenvectors), one entry per conjugate pair. ``with_geometric``: the
+    centrifugal pre-stress's K_g in the stiffness (as the coupled run's
+    ``wheelset.geometric_stiffness``)."""
+    s, X = eulerian_eigen(model, omega, with_geometric=with_geometric, damping=True)
     keep = s.imag >= -1e-9
     f = np.abs(s[keep].imag) / (2 * np.pi)
     order = np.argsort(f)

@@ -151,6 +151,28 @@ def test_tuned_wavelengths_follow_the_track_and_the_campbell_data():
     assert abs(0.5 * (bwd + fwd) - f_free) < 0.1 * f_free
 
 
+@pytest.mark.filterwarnings("ignore::app.excitation.iso3095.Iso3095BeyondRangeWarning")  # ~0.9 m, held level
+def test_tuning_and_recorded_frequencies_follow_the_runs_geometric_stiffness():
+    """A bending-tuned wavelength is resolved from the model the run integrates: with
+    ``wheelset.geometric_stiffness = false`` the Eulerian frequencies without K_g (the
+    centrifugal pre-stress stiffens the bending pairs, so the two differ), and the same value
+    with K_g by default; both the tuned wavelength V / f and the recorded resonances."""
+    from app.excitation.build import bending_frequencies_hz
+
+    over = ["speed_kmh=300", "excitation.type='harmonic'", "excitation.tuned_to='first_forward_bending'",
+            "excitation.iso3095_multiple=10"]
+    V = 300 / 3.6
+    for kg in (True, False):
+        sim = simulation(over + [f"wheelset.geometric_stiffness={str(kg).lower()}"])
+        omega = sim.case.omega_rad_per_s
+        fwd = bending_frequencies_hz(sim.wheelset, omega, with_geometric=kg)[0][1]
+        other = bending_frequencies_hz(sim.wheelset, omega, with_geometric=not kg)[0][1]
+        assert abs(fwd - other) > 1e-6 * fwd  # K_g moves the pair (else the test shows nothing)
+        tuned = sim.resolved.tuned[0]
+        assert tuned.frequency_hz == pytest.approx(fwd, rel=1e-12)
+        assert tuned.wavelength_m == pytest.approx(V / fwd, rel=1e-12)
+
+
 def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_model():
     """Exactness of the symmetric reduction: one rail with doubled matrices carrying both wheels
     equals two identical rails, one wheel each, when the excitation is symmetric. Both run with

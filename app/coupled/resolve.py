@@ -72,7 +72,8 @@ def resolve(case: Case, wheelset, tracks, wheel_residual_flexibility_m_per_n=(0.
     track_params = tracks[0].params if tracks else case.track
     tuned = []
     for index, target in case.excitation.tuned:
-        f = float(tuning_frequency_hz(target, wheelset, track_params, omega))
+        f = float(tuning_frequency_hz(target, wheelset, track_params, omega,
+                                      with_geometric=bool(case.wheelset.geometric_stiffness)))
         tuned.append(TunedWavelength(component=index, target=target, frequency_hz=f, wavelength_m=V / f))
     excitation = case_excitation(case, wavelengths={t.component: t.wavelength_m for t in tuned})
     if tuned:

@@ -219,7 +219,8 @@ class Simulation:
                 stress = qw @ S.T + centrifugal
                 sigma_static = S @ qw_static + centrifugal
         exc = self.excitation
-        f_eu, _ = eulerian_frequencies_hz(model, omega)
+        kg = bool(c.wheelset.geometric_stiffness)
+        f_eu, _ = eulerian_frequencies_hz(model, omega, with_geometric=kg)
         meta = {
             "solver": hist.solver_statistics,
             "time_step_s": self.solver.time_step_s,
@@ -227,7 +228,7 @@ class Simulation:
             "wheel_residual_flexibility_m_per_n": list(self.wheel_residual_flexibility_m_per_n),
             "n_track_coordinates": [tr.n_coordinates for tr in self.tracks],
             "excitation": exc.description,
-            "resonances_hz": _resonances(model, omega, self.tracks),
+            "resonances_hz": _resonances(model, omega, self.tracks, kg),
             "eulerian_frequencies_hz": [float(v) for v in f_eu[:40]],
             "static_contact_force_n": [float(v) for v in q_static],
             # echoed into summary.json (app.post.results.SUMMARY_METADATA_KEYS)
@@ -306,13 +307,13 @@ class Simulation:
         return amp, float(static[0])
 
 
-def _resonances(model, omega, tracks) -> dict:
+def _resonances(model, omega, tracks, with_geometric: bool = True) -> dict:
     """Named resonance frequencies (Hz) to mark on spectra: the wheelset's first two bending
-    pairs at the run's spin speed (backward / forward branches) and the track's vertical
-    pinned-pinned frequency."""
+    pairs at the run's spin speed (backward / forward branches; with K_g as the run) and the
+    track's vertical pinned-pinned frequency."""
     out = {}
     if model.n_modes > model.n_rigid:
-        for i, (bwd, fwd) in enumerate(bending_frequencies_hz(model, omega)[:2]):
+        for i, (bwd, fwd) in enumerate(bending_frequencies_hz(model, omega, with_geometric)[:2]):
             out[f"bending {i + 1} backward"] = float(bwd)
             out[f"bending {i + 1} forward"] = float(fwd)
     out["pinned-pinned"] = float(pinned_pinned_frequency_hz(tracks[0].params, "vertical"))

@@ -69,17 +69,18 @@ TUNING_TARGETS = ("pinned_pinned", "first_forward_bending", "second_forward_bend
                   "first_backward_bending", "second_backward_bending")
 
 
-def bending_frequencies_hz(wheelset_model, omega_rad_per_s: float):
+def bending_frequencies_hz(wheelset_model, omega_rad_per_s: float, with_geometric: bool = True):
     """Fixed-frame (Eulerian) frequencies of the wheelset's n = 1 bending pairs at spin Omega:
     list of (backward, forward) in ascending order of the free-free pair frequency. Each pair
     splits into two branches under the gyroscopic and convective terms; the eigenvalue of the
-    n = 1 subsystem with most weight on the pair belongs to it, the higher one whirls forward."""
+    n = 1 subsystem with most weight on the pair belongs to it, the higher one whirls forward.
+    ``with_geometric``: with the centrifugal K_g (the run's ``wheelset.geometric_stiffness``)."""
     m = wheelset_model
     nd = np.asarray(m.nodal_diameters)
     types = list(m.mode_types)
     group = np.flatnonzero(nd == 1)
     sub = m.subset(group)
-    f, vec = eulerian_frequencies_hz(sub, omega_rad_per_s)
+    f, vec = eulerian_frequencies_hz(sub, omega_rad_per_s, with_geometric=with_geometric)
     weights = np.abs(vec) ** 2
     pairs = []
     done = set()
@@ -98,14 +99,16 @@ def bending_frequencies_hz(wheelset_model, omega_rad_per_s: float):
     return pairs
 
 
-def tuning_frequency_hz(target: str, wheelset_model, track_parameters, omega_rad_per_s: float) -> float:
+def tuning_frequency_hz(target: str, wheelset_model, track_parameters, omega_rad_per_s: float,
+                        with_geometric: bool = True) -> float:
     """The frequency (Hz) a tuned corrugation should excite: the track's vertical pinned-pinned
-    frequency, or a forward/backward branch of the first/second bending pair at this speed."""
+    frequency, or a forward/backward branch of the first/second bending pair at this speed (of
+    the model the run integrates: with the centrifugal K_g unless ``with_geometric`` is off)."""
     if target == "pinned_pinned":
         return pinned_pinned_frequency_hz(track_parameters, "vertical")
     order = {"first": 0, "second": 1}[target.split("_")[0]]
     branch = 1 if "_forward_" in target else 0
-    pairs = bending_frequencies_hz(wheelset_model, omega_rad_per_s)
+    pairs = bending_frequencies_hz(wheelset_model, omega_rad_per_s, with_geometric=with_geometric)
     if len(pairs) <= order:
         raise ExcitationError(f"excitation.tuned_to = {target!r}: the wheelset model has only {len(pairs)} bending "
                               f"pair(s)")
