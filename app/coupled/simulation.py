@@ -14,6 +14,8 @@ the case on the way.
 """
 from __future__ import annotations
 
+import functools
+
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -63,6 +65,15 @@ def contact_residual_flexibility(model, n_keep: int):
 #: "constraint"): contacts as Lagrange-multiplier constraints (implicit schemes) or as a force
 #: (explicit schemes, which take no algebraic equations)
 ASSEMBLIES = {"constraint": build_coupled_system, "force": build_explicit_system}
+
+
+@functools.lru_cache(maxsize=4)
+def cyclic_track_form(params) -> CyclicTrackForm:
+    """The track model of ``params`` (frozen TrackParameters, hashable) in its cyclic form, built
+    once per process and shared by the runs that ask for the same track (a sweep worker runs
+    many speeds on one track; two identical rails share it): the models are read-only after
+    their build (0.1-0.2 s a build; benchmarks/README.md)."""
+    return CyclicTrackForm(build_track(params))
 
 
 def solver_for(settings):
@@ -129,8 +140,8 @@ class Simulation:
         t0 = time.perf_counter()
         tracks = self.track_models
         if tracks is None:
-            p = track_parameters_for(self.case.track, self.case.tangential)
-            tracks = [build_track(p)] if self.case.symmetric else [build_track(p), build_track(p)]
+            form = cyclic_track_form(track_parameters_for(self.case.track, self.case.tangential))
+            tracks = [form] if self.case.symmetric else [form, form]
         forms = [t if isinstance(t, CyclicTrackForm) else CyclicTrackForm(t) for t in tracks]
         self.timings["track_s"] = time.perf_counter() - t0
         return forms
