@@ -155,8 +155,9 @@ def test_tuned_wavelengths_follow_the_track_and_the_campbell_data():
 def test_tuning_and_recorded_frequencies_follow_the_runs_geometric_stiffness():
     """A bending-tuned wavelength is resolved from the model the run integrates: with
     ``wheelset.geometric_stiffness = false`` the Eulerian frequencies without K_g (the
-    centrifugal pre-stress stiffens the bending pairs, so the two differ), and the same value
-    with K_g by default; both the tuned wavelength V / f and the recorded resonances."""
+    centrifugal pre-stress stiffens the bending pairs, so the two differ: 86.6 against 90.3 Hz
+    here), and the value with K_g by default. The bound, 1e-3 of that K_g shift, tells the two
+    models apart at any round-off of the eigen-solver."""
     from app.excitation.build import bending_frequencies_hz
 
     over = ["speed_kmh=300", "excitation.type='harmonic'", "excitation.tuned_to='first_forward_bending'",
@@ -169,8 +170,8 @@ def test_tuning_and_recorded_frequencies_follow_the_runs_geometric_stiffness():
         other = bending_frequencies_hz(sim.wheelset, omega, with_geometric=not kg)[0][1]
         assert abs(fwd - other) > 1e-6 * fwd  # K_g moves the pair (else the test shows nothing)
         tuned = sim.resolved.tuned[0]
-        assert tuned.frequency_hz == pytest.approx(fwd, rel=1e-12)
-        assert tuned.wavelength_m == pytest.approx(V / fwd, rel=1e-12)
+        assert abs(tuned.frequency_hz - fwd) < 1e-3 * abs(other - fwd)
+        assert abs(tuned.wavelength_m - V / fwd) < 1e-3 * abs(V / other - V / fwd)
 
 
 def test_two_rails_with_the_same_irregularity_reproduce_the_symmetric_one_rail_model():

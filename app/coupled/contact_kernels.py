@@ -168,7 +168,7 @@ class CompiledRailRow:
         """The rows at the out.shape[0] positions x0_m + c dx_m (m) into out[:, row, :] (out (m,
         n_rows, length), zero where this track has no coordinates), by the batched kernel (the
         positions may run past the cyclic length only for a row checked periodic)."""
-        if not self.periodic and x0_m + dx_m * (out.shape[0] - 1) > x0_m:
+        if not self.periodic and out.shape[0] > 1 and dx_m != 0.0:
             raise ValueError("batched rows of a row not checked periodic (give cyclic_length_m)")
         _rail_rows_batch_kernel(float(x0_m), float(dx_m), int(out.shape[0]), self._k, self._phase, self._w,
                                 *self._args, self._pos_rail, self._pos_sleeper, int(row), out)

@@ -136,7 +136,12 @@ class ExplicitCoupledSystem:
     #: pre-step function; when the first evaluation is not at the step's start state)
     record_mode: str = "probe"
     _pending_record: tuple | None = None
-    _record_buffers: tuple | None = None
+
+    def __post_init__(self):
+        # the recording's kernel arguments: wheel_track as int64, force and steady-force scratch
+        self._wheel_track_array = np.asarray(self.wheel_track, np.int64)
+        self._record_scratch = np.zeros(self.n_coordinates)
+        self._record_steady = np.zeros((2, 3))
 
     @property
     def n_relaxation(self) -> int:
@@ -596,21 +601,6 @@ class ExplicitCoupledSystem:
                                   rows, self._wheel_track_array, d["side"], d["geometry"], r, c,
                                   float(self.contacts.hertz_constant_n_per_m1_5), d["patch"], d["grid"],
                                   self._record_scratch, state_out, relaxed, self._record_steady)
-
-    @property
-    def _wheel_track_array(self) -> np.ndarray:
-        if self._record_buffers is None:  # (wheel_track as int64, force scratch, steady scratch)
-            self._record_buffers = (np.asarray(self.wheel_track, np.int64), np.zeros(self.n_coordinates),
-                                    np.zeros((2, 3)))
-        return self._record_buffers[0]
-
-    @property
-    def _record_scratch(self) -> np.ndarray:
-        return self._record_buffers[1]
-
-    @property
-    def _record_steady(self) -> np.ndarray:
-        return self._record_buffers[2]
 
     def relaxed_creep_forces(self) -> np.ndarray:
         """(2, 3) the relaxed creep forces [Fx, Fy, Mz] per contact of the current state (the
