@@ -242,21 +242,34 @@ def rotating_frame_frequencies(ops, n, omega, centre_hz, k=10):
             return np.concatenate([y1, r1 + sig * y1])
 
         op = spla.LinearOperator((2 * N, 2 * N), matvec=mv, dtype=float)
-        mu = spla.eigs(op, k=k, which="LM", return_eigenvectors=False, tol=1e-12)
+        v0 = np.random.default_rng(n).uniform(-1.0, 1.0, 2 * N)  # ARPACK's start fixed: reproducible here
+        mu = spla.eigs(op, k=k, which="LM", return_eigenvectors=False, tol=1e-12, v0=v0)
         found += list((sig + 1.0 / mu).real)
-    w = np.unique(np.round(found, 7))
-    return np.sort(np.abs(w + n * omega)) / (2 * np.pi)
+    return np.sort(np.abs(np.asarray(found) + n * omega)) / (2 * np.pi)
+
+
+# One root found twice (the cos/sin pair of a harmonic, or both shifts of the rotating-frame
+# solve) differs only by the eigen-solvers' convergence, which depends on the machine's BLAS:
+# ARPACK's residual test on this non-normal companion pencil left 1e-6 Hz between the two copies
+# of a 941.7 Hz root on one machine, none on another. Physically distinct roots in the compared
+# windows are at least 0.3 Hz apart. Merging roots closer than a tenth of the 0.01 Hz comparison
+# tolerance is therefore machine-independent and cannot hide a difference the comparison sees.
+SAME_ROOT_HZ = 1e-3
+
+
+def _distinct(f_hz):
+    """Sorted frequencies with copies of one root (closer than SAME_ROOT_HZ) merged."""
+    f = np.sort(f_hz)
+    return f[np.concatenate([[True], np.diff(f) > SAME_ROOT_HZ])] if f.size else f
 
 
 def _compare(model, ops, n, omega, window, centre):
     g = np.flatnonzero(model.nodal_diameters == n)
     s, _ = eulerian_eigen(model, omega, modes=g)
     fe = np.sort(s.imag[s.imag > 1e-6]) / (2 * np.pi)
-    fe = fe[(fe > window[0]) & (fe < window[1])]
-    fe = fe[np.concatenate([[True], np.diff(fe) > 1e-6])]  # cos/sin pairs give each root twice
+    fe = _distinct(fe[(fe > window[0]) & (fe < window[1])])  # cos/sin pairs give each root twice
     fr = rotating_frame_frequencies(ops, n, omega, centre)
-    fr = fr[(fr > window[0]) & (fr < window[1])]
-    fr = fr[np.concatenate([[True], np.diff(fr) > 1e-6])]
+    fr = _distinct(fr[(fr > window[0]) & (fr < window[1])])
     assert len(fe) == len(fr) and len(fe) > 0, (fe, fr)
     # 0.01 Hz: the issue's requirement; what remains is the truncation of the 100-mode basis
     # (Rayleigh-Ritz: Eulerian values slightly high), measured 2e-4 .. 4e-3 Hz at 200 rad/s
