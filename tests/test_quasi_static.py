@@ -7,7 +7,9 @@
   outboard free body equals the one from the inboard free body (numerical quadrature written
   here), which checks the rigid-body vertical and roll accelerations;
 * a rigid wheelset run reports a real axle stress (no ratio of round-off), and a flexible run
-  reports k_sigma,quasi-static beside its dynamic k_sigma.
+  reports k_sigma,quasi-static beside its dynamic k_sigma;
+* the lateral contact forces' moment R Y: with tangential contact the static stress of the beam
+  statics rises by what the full FE static state (the flexible wheelset's stress modes) rises.
 """
 from __future__ import annotations
 
@@ -22,12 +24,15 @@ from fe_import.geometry import WheelsetGeometry
 G = 9.81
 
 
+R0 = 0.46  # rolling radius (m): the contact's depth below the axle's axis
+
+
 def _statics(g, y_s=0.215, mass=None, ixx=800.0):
     part = qsm.outboard_part(g, y_s)
     mass = mass if mass is not None else qsm.outboard_part(g, 0.0).mass_kg * 2
     return qsm.BeamStatics(part=part, mass_kg=mass, roll_inertia_kg_m2=ixx, contact_y_m=g.contact_y_m,
                            journal_y_m=g.journal_centre_y_m, section_radius_m=g.axle_radius_at(y_s),
-                           gravity_m_per_s2=G)
+                           gravity_m_per_s2=G, contact_depth_m=R0)
 
 
 def test_static_moment_equals_independent_block_statics_and_full_fe():
@@ -49,9 +54,11 @@ def test_static_moment_equals_independent_block_statics_and_full_fe():
     assert st.stress_amplitude_pa(M) > 0
 
 
-def _moment_from_inboard(g, y_s, Q, P, accel_plus_g, roll, n=200001):
+def _moment_from_inboard(g, y_s, Q, P, accel_plus_g, roll, Y=(0.0, 0.0), n=200001):
     """M at y_s from the free body y < y_s (sagging positive: M = sum F (y_s - y) ...), by
-    trapezoidal quadrature of the block model's linear density (independent of outboard_part)."""
+    trapezoidal quadrature of the block model's linear density (independent of outboard_part).
+    The lateral force Y[0] (+y) on the left wheel acts at z = -R0: its moment about x at the
+    section is -z Y = R0 Y, which the inboard side carries as -R0 Y."""
     mats = g.materials()
     y = np.linspace(-1.1, y_s, n)
     lam = np.zeros_like(y)
@@ -65,15 +72,19 @@ def _moment_from_inboard(g, y_s, Q, P, accel_plus_g, roll, n=200001):
     # d'Alembert force of the roll on the cross-sections, rho phi'' z along y, at height z
     rotary = roll * np.trapezoid(lam_z2, y)
     s, b_ = g.contact_y_m, g.journal_centre_y_m
-    return Q[0] * (y_s + s) - P[0] * (y_s + b_) - inertia + rotary
+    return Q[0] * (y_s + s) - P[0] * (y_s + b_) - R0 * Y[0] - inertia + rotary
 
 
-@pytest.mark.parametrize("Q, P", [((70e3, 50e3), (53e3, 54e3)), ((0.0, 140e3), (53.3e3, 53.3e3)),
-                                  ((60e3, 60e3), (53.3e3, 53.3e3))])
-def test_dynamic_equilibrium_outboard_equals_inboard_free_body(Q, P):
-    """Newton-Euler of the rigid wheelset (vertical and roll) makes the section moment the same
-    from either side. Tolerance 2e-4 of the moment scale: the quadrature resolves the block
-    edges to the grid spacing (1.3e-5 m) only."""
+@pytest.mark.parametrize("Q, P, Y", [((70e3, 50e3), (53e3, 54e3), (0.0, 0.0)),
+                                     ((0.0, 140e3), (53.3e3, 53.3e3), (0.0, 0.0)),
+                                     ((60e3, 60e3), (53.3e3, 53.3e3), (0.0, 0.0)),
+                                     ((60e3, 60e3), (53.3e3, 53.3e3), (-1.5e3, 1.5e3)),
+                                     ((70e3, 50e3), (53e3, 54e3), (4e3, 1e3))])
+def test_dynamic_equilibrium_outboard_equals_inboard_free_body(Q, P, Y):
+    """Newton-Euler of the rigid wheelset (vertical and roll, the lateral contact forces' roll
+    moment R0 (Y_l + Y_r) included) makes the section moment the same from either side.
+    Tolerance 2e-4 of the moment scale: the quadrature resolves the block edges to the grid
+    spacing (1.3e-5 m) only."""
     g = WheelsetGeometry()
     # the roll inertia must be the block model's own for the two sides to balance
     mats = g.materials()
@@ -82,12 +93,37 @@ def test_dynamic_equilibrium_outboard_equals_inboard_free_body(Q, P):
         lam = mats[b.material].density_kg_m3 * math.pi * (b.r1 ** 2 - b.r0 ** 2)
         ixx += lam * (b.y1 ** 3 - b.y0 ** 3) / 3 + lam * (b.y1 - b.y0) * (b.r1 ** 2 + b.r0 ** 2) / 4
     st = _statics(g, ixx=ixx)
-    M_out = st.bending_moment_n_m([Q], [P])[0]
+    M_out = st.bending_moment_n_m([Q], [P], [Y])[0]
     accel_plus_g = (sum(Q) - sum(P)) / st.mass_kg
-    roll = (g.contact_y_m * (Q[1] - Q[0]) - g.journal_centre_y_m * (P[1] - P[0])) / ixx
-    M_in = _moment_from_inboard(g, 0.215, Q, P, accel_plus_g, roll)
+    # x-moments about the centre: y F_z - z F_y, the contacts at (+-s, -R0), the journals on the axis
+    roll = (g.contact_y_m * (Q[1] - Q[0]) - g.journal_centre_y_m * (P[1] - P[0]) + R0 * (Y[0] + Y[1])) / ixx
+    M_in = _moment_from_inboard(g, 0.215, Q, P, accel_plus_g, roll, Y)
     scale = max(abs(Q[0]), abs(Q[1])) * 0.5
     assert M_out == pytest.approx(M_in, abs=2e-4 * scale)
+    if any(Y):  # the lateral forces change the moment (the check is not blind to them)
+        assert abs(M_out - st.bending_moment_n_m([Q], [P])[0]) > 0.01 * scale
+
+
+def test_contact_frame_forces_resolved_into_wheelset_axes():
+    """Q = N cos d + s F_y sin d, Y = -s N sin d + F_y cos d: a rotation by the contact angle
+    (the resultant's length is kept, to round-off), the normal's lateral part pointing to the
+    track centre on both wheels (s_k Y_k < 0), and the frame of app.contact.geometry."""
+    from app.contact.geometry import contact_frame
+
+    d = math.atan(1 / 40)
+    side = (-1.0, 1.0)  # the wheelset's y points to the right wheel (k = 1)
+    N = np.array([[60e3, 55e3]])
+    Fy = np.array([[-1.2e3, 0.7e3]])
+    Q, Y = qsm.wheelset_axes_forces(N, Fy, side, d)
+    assert np.hypot(Q, Y) == pytest.approx(np.hypot(N, Fy), rel=1e-12)
+    Q0, Y0 = qsm.wheelset_axes_forces(N, 0 * Fy, side, d)
+    assert np.all(np.array(side) * Y0 < 0) and Y0[0, 0] == pytest.approx(-Y0[0, 1] * 60 / 55, rel=1e-12)
+    for k, s in enumerate(side):
+        # app.contact.geometry's frame in its axes: n = (0, -s' sin d, cos d) with s' = +1 for
+        # the wheel at its +y; the wheelset's y is the same sign convention per wheel (s = s')
+        fr = contact_frame(d, int(s))
+        f = N[0, k] * fr[2] + Fy[0, k] * fr[1]
+        assert (f[2], f[1]) == pytest.approx((Q[0, k], Y[0, k]), rel=1e-12)
 
 
 def test_journal_forces_from_the_suspension():
@@ -102,8 +138,7 @@ def test_journal_forces_from_the_suspension():
 def test_a_rigid_run_reports_a_real_axle_stress_and_a_flexible_run_its_quasi_static_factor():
     from coupled_support import simulation
 
-    # normal contact: the beam statics take the vertical contact and journal forces (the lateral
-    # creep forces' moments are not in app.post.quasi_static)
+    # normal contact: vertical contact forces only (the lateral ones: the test below)
     common = ["speed_kmh=200", "excitation.type='harmonic'", "excitation.wavelength_m=0.2",
               "excitation.depth_pp_m=2e-5", "run.run_in_m=0.4", "run.length_m=1.2", "outputs.plots=false",
               "contact.tangential='none'"]
@@ -117,3 +152,28 @@ def test_a_rigid_run_reports_a_real_axle_stress_and_a_flexible_run_its_quasi_sta
     assert flex["k_sigma_quasi_static"] > 1.0 and flex["k_sigma"] is not None
     for s in (rigid, flex):
         assert s["sigma_max_median_over_points_mpa"] <= s["sigma_max_p90_over_points_mpa"] <= s["sigma_max_mpa"] + 1e-9
+
+
+def test_lateral_contact_forces_bend_the_axle_as_the_full_fe_static_state_says():
+    """With tangential contact the static wheel load is carried along the contact normal, which
+    leans towards the track centre (N sin(delta) = 1.5 kN at 60 kN on the 1:40 cone), and the
+    free-rolling spin creepage -s sin(delta) / R0 gives a lateral creep force that cancels most of
+    it. What is left bends the axle by R0 Y. The flexible wheelset's static stress (its stress
+    modes: full FE, independent of the beam statics) rises by 0.46 MPa from normal to tangential
+    contact; the beam statics must rise by as much. Tolerance 3 %: what beam theory supports at
+    this section (the first test); measured 0.7 %. Without the R0 Y term the beam statics rose by
+    0.01 MPa (the cos(delta) of N alone)."""
+    from coupled_support import simulation
+
+    common = ["speed_kmh=200", "excitation.type='harmonic'", "excitation.wavelength_m=0.2",
+              "excitation.depth_pp_m=2e-5", "run.run_in_m=0.4", "run.length_m=0.4", "outputs.plots=false"]
+    none = simulation(common + ["contact.tangential='none'"]).run().summary()
+    tang = simulation(common + ["contact.tangential='fastsim'"]).run().summary()
+    d_fe = tang["sigma_static_mpa"] - none["sigma_static_mpa"]
+    d_qs = tang["sigma_static_quasi_static_mpa"] - none["sigma_static_quasi_static_mpa"]
+    assert d_fe > 0.2  # the effect is there (a tenth of the static stress's 3 % beam tolerance)
+    assert d_qs == pytest.approx(d_fe, rel=0.03)
+    # a rigid wheelset's axle stress (the beam statics) now carries it too
+    rigid = simulation(common + ["contact.tangential='fastsim'"], rigid=True).run().summary()
+    rigid_none = simulation(common + ["contact.tangential='none'"], rigid=True).run().summary()
+    assert rigid["sigma_static_mpa"] - rigid_none["sigma_static_mpa"] == pytest.approx(d_fe, rel=0.03)

@@ -220,7 +220,7 @@ class Simulation:
             # + Omega^2 x the centrifugal static correction beyond the kept modes (constant at the
             # reference spin; a free spin perturbs Omega by ~1e-5)
             centrifugal = centrifugal_correction_pa(model, omega)
-            qs_amp, qs_static = self._quasi_static_amplitude(system, section, t, qw, qw_static, F, q_static)
+            qs_amp, qs_static = self._quasi_static_amplitude(system, section, t, qw, qw_static, F, q_static, tang)
             if c.wheelset_model == "rigid":
                 # the rigid modes carry no strain: the axle stress of a rigid wheelset is the design
                 # calculation's beam statics from the run's own forces (app.post.quasi_static)
@@ -300,21 +300,34 @@ class Simulation:
             out["torsional_shear_stress_pa"] = stm.torsional_shear_stress_pa(torque, sec.radius_m, inner)
         return out
 
-    def _quasi_static_amplitude(self, system, section, t, qw, qw_static, F, q_static):
+    def _quasi_static_amplitude(self, system, section, t, qw, qw_static, F, q_static, tang=None):
         """Quasi-static stress amplitude A(t) (Pa) and its static value from the run's contact and
-        journal forces and the rigid-body inertia (app.post.quasi_static)."""
+        journal forces and the rigid-body inertia (app.post.quasi_static). With tangential contact
+        (``tang``: the contact histories) F and q_static are normal forces along the contact
+        normal: they and the lateral creep forces are resolved into vertical and lateral forces,
+        and the lateral ones bend the axle through the contact's depth below its axis."""
         c, model = self.case, self.wheelset
+        depth = -float(np.asarray(model.points_m["contact_right"])[2])
         statics = qsm.BeamStatics(part=qsm.outboard_part(c.geometry, section.y_m), mass_kg=model.mass_kg,
                                   roll_inertia_kg_m2=float(np.asarray(model.inertia_kg_m2)[0, 0]),
                                   contact_y_m=c.geometry.contact_y_m, journal_y_m=c.geometry.journal_centre_y_m,
-                                  section_radius_m=section.radius_m, gravity_m_per_s2=c.vehicle.gravity_m_per_s2)
+                                  section_radius_m=section.radius_m, gravity_m_per_s2=c.vehicle.gravity_m_per_s2,
+                                  contact_depth_m=depth)
+        Y = Y_static = None
+        q_static = np.asarray(q_static, float)[None, :]
+        if tang is not None:
+            side = [np.sign(float(np.asarray(model.points_m[f"contact_{w}"])[1])) for w in ("left", "right")]
+            delta = c.tangential.contact_angle_rad
+            F, Y = qsm.wheelset_axes_forces(F, tang["lateral_force_n"], side, delta)
+            settled = system.static_contact_state  # (2, 8): N, F_x, F_y, M_z per contact at rest
+            q_static, Y_static = qsm.wheelset_axes_forces(settled[:, 0], settled[:, 2], side, delta)
         Xj = np.vstack([np.asarray(model.point_modes[f"journal_{s}"])[2] for s in ("left", "right")])
         susp = c.vehicle.suspension
         P0 = system.operators.journal_force_n
         P = qsm.journal_forces_n(qw @ Xj.T, t, Xj @ qw_static, P0, susp.vertical_stiffness_n_per_m,
                                  susp.vertical_damping_n_s_per_m)
-        amp = statics.stress_amplitude_pa(statics.bending_moment_n_m(F, P))
-        static = statics.stress_amplitude_pa(statics.bending_moment_n_m(np.asarray(q_static)[None, :], [[P0, P0]]))
+        amp = statics.stress_amplitude_pa(statics.bending_moment_n_m(F, P, Y))
+        static = statics.stress_amplitude_pa(statics.bending_moment_n_m(q_static, [[P0, P0]], Y_static))
         return amp, float(static[0])
 
 
