@@ -46,8 +46,14 @@ def simulation(overrides=(), rigid=False, base=None):
     return Simulation(case, wheelset_model=wheelset_model(), track_models=tracks)
 
 
-def fourier_amplitude(t, x, f_hz):
-    """Least-squares amplitude of the f_hz component of x(t) (independent of app code)."""
+def fourier_component(t, x, f_hz):
+    """(amplitude, phase rad) of the f_hz component of x(t) = A cos(2 pi f t - phase) + mean, by
+    least squares (independent of app code)."""
     A = np.column_stack([np.cos(2 * np.pi * f_hz * t), np.sin(2 * np.pi * f_hz * t), np.ones_like(t)])
     c, *_ = np.linalg.lstsq(A, x, rcond=None)
-    return float(np.hypot(c[0], c[1]))
+    return float(np.hypot(c[0], c[1])), float(np.arctan2(c[1], c[0]))
+
+
+def fourier_amplitude(t, x, f_hz):
+    """Least-squares amplitude of the f_hz component of x(t) (``fourier_component``)."""
+    return fourier_component(t, x, f_hz)[0]

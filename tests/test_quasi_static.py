@@ -179,13 +179,6 @@ def test_lateral_contact_forces_bend_the_axle_as_the_full_fe_static_state_says()
     assert rigid["sigma_static_mpa"] - rigid_none["sigma_static_mpa"] == pytest.approx(d_fe, rel=0.03)
 
 
-def _harmonic_fit(t, x, f_hz):
-    """(amplitude, phase rad) of the f_hz component of x(t) by least squares (with a mean)."""
-    M = np.column_stack([np.cos(2 * np.pi * f_hz * t), np.sin(2 * np.pi * f_hz * t), np.ones_like(t)])
-    c, *_ = np.linalg.lstsq(M, x, rcond=None)
-    return float(np.hypot(c[0], c[1])), float(np.arctan2(c[1], c[0]))
-
-
 def test_below_the_first_bending_the_flexible_stress_follows_the_beam_statics_with_lateral_forces():
     """A 5 Hz track wave (5.56 m at 100 km/h), far below the first bending (~86 Hz): the flexible
     wheelset responds quasi-statically, so the cos(theta) amplitude of its FE section stress
@@ -196,7 +189,7 @@ def test_below_the_first_bending_the_flexible_stress_follows_the_beam_statics_wi
     static stress; the wheelset's dynamic amplification (f / f_1)^2 adds 0.3 %), phase 0.01 rad
     (ten times the flexible modes' damping lag 2 zeta f / f_1 for zeta up to 0.05). Measured:
     0.12 %, 0.002 rad."""
-    from coupled_support import simulation
+    from coupled_support import fourier_component, simulation
 
     V = 100 / 3.6
     f = 5.0
@@ -208,7 +201,7 @@ def test_below_the_first_bending_the_flexible_stress_follows_the_beam_statics_wi
     coef, *_ = np.linalg.lstsq(X, np.asarray(r.section_stress_pa).T, rcond=None)
     t = np.asarray(r.time_s)
     m = t >= t[0] + 2.0 / V  # after the run-in
-    a_fe, p_fe = _harmonic_fit(t[m], coef[0][m], f)
-    a_qs, p_qs = _harmonic_fit(t[m], np.asarray(r.quasi_static_stress_amplitude_pa)[m], f)
+    a_fe, p_fe = fourier_component(t[m], coef[0][m], f)
+    a_qs, p_qs = fourier_component(t[m], np.asarray(r.quasi_static_stress_amplitude_pa)[m], f)
     assert a_qs == pytest.approx(a_fe, rel=0.03)
     assert abs(p_qs - p_fe) < 0.01

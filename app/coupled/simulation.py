@@ -316,7 +316,7 @@ class Simulation:
         Y = Y_static = None
         q_static = np.asarray(q_static, float)[None, :]
         if tang is not None:
-            side = [np.sign(float(np.asarray(model.points_m[f"contact_{w}"])[1])) for w in ("left", "right")]
+            side = system.tangential["side"]  # s_k = sign of the contact's y (the kernel's own)
             delta = c.tangential.contact_angle_rad
             F, Y = qsm.wheelset_axes_forces(F, tang["lateral_force_n"], side, delta)
             settled = system.static_contact_state  # (2, 8): N, F_x, F_y, M_z per contact at rest
