@@ -106,8 +106,10 @@ def test_dynamic_equilibrium_outboard_equals_inboard_free_body(Q, P, Y):
 
 def test_contact_frame_forces_resolved_into_wheelset_axes():
     """Q = N cos d + s F_y sin d, Y = -s N sin d + F_y cos d: a rotation by the contact angle
-    (the resultant's length is kept, to round-off), the normal's lateral part pointing to the
-    track centre on both wheels (s_k Y_k < 0), and the frame of app.contact.geometry."""
+    (the resultant's length is kept), the normal's lateral part pointing to the track centre on
+    both wheels (s_k Y_k < 0), and the frame of app.contact.geometry. 1e-12: each value is at
+    most four correctly rounded elementwise operations (no BLAS), ~4 eps, amplified by the
+    cancellation of N sin d against F_y cos d (at most 10 here): ~1e-14."""
     from app.contact.geometry import contact_frame
 
     d = math.atan(1 / 40)

@@ -310,7 +310,8 @@ def test_transient_creep_runs_the_wheel_flat_at_the_default_step_with_a_bounded_
     rate = _spin_rate(sim, res)
     rate = rate - np.median(rate)
     half = rate.size // 2
-    assert np.max(np.abs(rate[half:])) <= np.max(np.abs(rate[:half])) + 1e-12
+    # measured 0.0053 against 0.0123 rad/s: no round-off allowance is needed to state "no growth"
+    assert np.max(np.abs(rate[half:])) <= np.max(np.abs(rate[:half]))
 
 
 def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
@@ -319,8 +320,12 @@ def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
     state must not change the normal force, the creepages or the creep forces (before the
     spin direction was projected out of the convective rows it gave a vertical velocity
     Omega R theta and drifting creepages: a lateral creepage change ~2e-3 here). The bounds
-    are set by the method, not round-off: the projected row leaves Y a ~ 1e-15 (a velocity of
-    1e-16 m/s per unit angle), orders below 1e-9 of N and of the spin creepage."""
+    are the round-off of the method, derived below from the turned state: the rows see the
+    turn only through entries that vanish by the harmonic structure up to eps of the row
+    (sin(pi) at the tread), and the kernel's sums over the n_w wheel coordinates err by at most
+    gamma = (n_w + 1) eps times sum |row| |q| (Higham's bound, any summation order or BLAS).
+    Measured: the forces change by 1/150 of their bound, the creepages not at all; the defect
+    they guard against is more than ten orders larger."""
     sim, system, forces = _settled()
     mbs = system.mbs
     q = np.asarray(mbs.systemData.GetODE2Coordinates(), float)
@@ -334,10 +339,25 @@ def test_the_spin_angle_is_cyclic_in_the_contact_kernel():
     turned = q + theta / float(R[1] @ a[:system.n_wheel]) * a
     ref = system.contact_state(q, qd, 0.0)
     got = system.contact_state(turned, qd, 0.0)
-    # forces against 1e-9 of the normal force, creepages against 1e-9 of the spin creepage
-    # (the largest creepage, sin(delta) / R0): the same arithmetic on rows of that size
-    assert np.max(np.abs(got[:, :4] - ref[:, :4])) < 1e-9 * np.max(ref[:, 0])
-    assert np.max(np.abs(got[:, 4:7] - ref[:, 4:7])) < 1e-9 * np.max(np.abs(ref[:, 6]))
+    d = system.tangential
+    nw = system.n_wheel
+    gamma = (nw + 1) * np.finfo(float).eps
+    aq = np.abs(turned[:nw])
+    disp_err = gamma * np.max(np.abs(d["wheel_rows"]) @ aq)  # m, the contact displacements
+    vel_err = gamma * np.max(np.abs(d["convective_rows"]) @ aq)  # m/s, the convective velocities
+    V, Om, gam = d["geometry"][0], d["geometry"][1], d["geometry"][2]
+    # creepages: xi takes Omega gamma du_y / V and the convective velocity / V; phi only q' (same)
+    creep_tol = (Om * gam * disp_err + vel_err) / V
+    # forces: the approach error through the Hertz tangent dN/de = 1.5 N / delta (delta the
+    # approach, (N / C_H)^(2/3)); the creep forces follow N with dF/dN < 1 (N m per N: < a for
+    # Mz), and the creepage error times the creep stiffness G a b C (~1e7 N) is ~1e4 times below
+    N = np.max(ref[:, 0])
+    delta = (N / float(system.contacts.hertz_constant_n_per_m1_5)) ** (2.0 / 3.0)
+    force_tol = 1.5 * N / delta * disp_err
+    assert np.max(np.abs(got[:, :4] - ref[:, :4])) <= force_tol
+    assert np.max(np.abs(got[:, 4:7] - ref[:, 4:7])) <= creep_tol
+    # the bounds are round-off, far below the defect (a lateral creepage change ~2e-3)
+    assert force_tol < 1e-9 * N and creep_tol < 1e-12
 
 
 def test_the_step_start_record_from_the_first_force_evaluation_equals_the_direct_evaluation():
