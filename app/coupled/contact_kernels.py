@@ -131,7 +131,9 @@ class CompiledRailRow:
         ev = evaluator
         position = np.asarray(position, np.int64)
         # the rows are periodic in the cyclic length L (the batched kernel relies on it): every
-        # wavenumber is a whole number of waves per L
+        # wavenumber is a whole number of waves per L. k = 2 pi n / L in floating point gives back
+        # n to a few eps x n (~1e-13 for the ~1e3 waves of an 8 kHz track); a non-cyclic k is off
+        # by a fraction of a wave, so 1e-9 of the largest n separates the two on any machine
         L = float(ev.L) if ev.corrected else cyclic_length_m
         if L is not None:
             waves = np.asarray(ev.k, float) * float(L) / (2.0 * np.pi)
